@@ -1,22 +1,22 @@
 //! CVODE engine: BDF or Adams with Newton iteration and the dense direct linear solver.
 
-use std::ffi::{c_int, c_long, c_void};
+use std::ffi::{c_int, c_void};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use sundials_sys as sys;
 
 use crate::engine::{
-    check_finite, first_non_finite, first_non_finite_mat, guarded, guarded_plain, Advance,
-    CallbackLog, Engine, Failure, OdeSystem,
+    check_finite, first_non_finite, first_non_finite_mat, guarded, guarded_plain,
+    jacobian_supplied, no_steps_left, stalled, sundials_failure, Advance, CallbackLog, Engine,
+    Failure, OdeSystem, STALL_CHUNK,
 };
-use crate::error::ErrorKind;
-use crate::options::{Options, Tolerance};
+use crate::options::Options;
 use crate::result::Stats;
 use crate::sundials::{
-    dense_view_mut, vec_view, vec_view_mut, Context, DenseLinearSolver, DenseMatrix, FlagFamily,
-    NVector, SundialsError,
+    dense_view_mut, root_view_mut, vec_view, vec_view_mut, Context, DenseLinearSolver, DenseMatrix,
+    FlagFamily, NVector, Setup, SundialsError, CVODE,
 };
-use crate::system::{EvalError, HybridModel, StateMut, Transition};
+use crate::system::{HybridModel, StateMut, Transition};
 
 /// Linear multistep family.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,11 +64,7 @@ unsafe extern "C" fn cv_root(
 ) -> c_int {
     let ud = &mut *(data as *mut OdeUserData);
     let y = vec_view(y);
-    let g: &mut [f64] = if ud.log.nsw == 0 {
-        &mut []
-    } else {
-        std::slice::from_raw_parts_mut(gout, ud.log.nsw)
-    };
+    let g = root_view_mut(gout, ud.log.nsw);
     ud.log.switch_evals += 1;
     let model = &mut *ud.model;
     g.fill(f64::NAN);
@@ -104,13 +100,7 @@ unsafe extern "C" fn cv_jac(
     j.fill(0.0);
     let model = &mut *ud.model;
     let r = catch_unwind(AssertUnwindSafe(|| {
-        match model.ode_jacobian(t, y, fy, j.as_mut()) {
-            Ok(true) => Ok(()),
-            Ok(false) => Err(EvalError::Fatal(
-                "ode_jacobian returned Ok(false) after offering a Jacobian at setup".into(),
-            )),
-            Err(e) => Err(e),
-        }
+        jacobian_supplied("ode_jacobian", model.ode_jacobian(t, y, fy, j.as_mut()))
     }));
     let bad = first_non_finite_mat(j.as_ref());
     let ok = r.as_ref().is_ok_and(|v| v.is_ok()) && bad.is_none();
@@ -190,6 +180,8 @@ impl<'m> CvodeEngine<'m> {
         let sund = |e: SundialsError| sundials_failure(e, None, t0, x0);
         let ctx = Context::new().map_err(sund)?;
         let y = NVector::from_slice(x0, &ctx).map_err(sund)?;
+        let mat = DenseMatrix::new(n, &ctx).map_err(sund)?;
+        let ls = DenseLinearSolver::new(&y, &mat, &ctx).map_err(sund)?;
         let kind = match lmm {
             Lmm::Bdf => sys::CV_BDF,
             Lmm::Adams => sys::CV_ADAMS,
@@ -205,30 +197,6 @@ impl<'m> CvodeEngine<'m> {
             jac_cache: Vec::new(),
             reuse_next_jac: false,
         }));
-        let mat = match DenseMatrix::new(n, &ctx) {
-            Ok(m) => m,
-            Err(e) => {
-                // SAFETY: free what was created so far.
-                unsafe {
-                    let mut m = mem;
-                    sys::CVodeFree(&mut m);
-                    drop(Box::from_raw(ud));
-                }
-                return Err(sund(e));
-            }
-        };
-        let ls = match DenseLinearSolver::new(&y, &mat, &ctx) {
-            Ok(l) => l,
-            Err(e) => {
-                // SAFETY: as above.
-                unsafe {
-                    let mut m = mem;
-                    sys::CVodeFree(&mut m);
-                    drop(Box::from_raw(ud));
-                }
-                return Err(sund(e));
-            }
-        };
         let mut eng = CvodeEngine {
             mem,
             ud,
@@ -276,39 +244,17 @@ impl<'m> CvodeEngine<'m> {
         unsafe {
             let f = sys::CVodeInit(mem, Some(cv_rhs), t0, self.y.raw());
             self.check(f, FlagFamily::Cvode, "CVodeInit")?;
-            match &opts.atol {
-                Tolerance::Scalar(a) => {
-                    let f = sys::CVodeSStolerances(mem, opts.rtol, *a);
-                    self.check(f, FlagFamily::Cvode, "CVodeSStolerances")?;
-                }
-                Tolerance::Vector(v) => {
-                    let av = NVector::from_slice(v, &self.ctx)
-                        .map_err(|e| sundials_failure(e, None, t0, self.y.as_slice()))?;
-                    let f = sys::CVodeSVtolerances(mem, opts.rtol, av.raw());
-                    self.check(f, FlagFamily::Cvode, "CVodeSVtolerances")?;
-                    self._abstol = Some(av);
-                }
-            }
-            let f = sys::CVodeSetUserData(mem, self.ud as *mut c_void);
-            self.check(f, FlagFamily::Cvode, "CVodeSetUserData")?;
-            let f = sys::CVodeSetLinearSolver(mem, self._ls.raw(), self._mat.raw());
-            self.check(f, FlagFamily::CvodeLs, "CVodeSetLinearSolver")?;
-            if let Some(q) = opts.max_order {
-                let f = sys::CVodeSetMaxOrd(mem, q as c_int);
-                self.check(f, FlagFamily::Cvode, "CVodeSetMaxOrd")?;
-            }
-            if let Some(h0) = opts.h0 {
-                let f = sys::CVodeSetInitStep(mem, h0);
-                self.check(f, FlagFamily::Cvode, "CVodeSetInitStep")?;
-            }
-            if let Some(hmax) = opts.hmax {
-                let f = sys::CVodeSetMaxStep(mem, hmax);
-                self.check(f, FlagFamily::Cvode, "CVodeSetMaxStep")?;
-            }
-            if let Some(hmin) = opts.hmin {
-                let f = sys::CVodeSetMinStep(mem, hmin);
-                self.check(f, FlagFamily::Cvode, "CVodeSetMinStep")?;
-            }
+            let setup = Setup {
+                ctx: &self.ctx,
+                user_data: self.ud as *mut c_void,
+                ls: &self._ls,
+                mat: &self._mat,
+                opts,
+                t: self.t,
+            };
+            self._abstol = CVODE
+                .configure(mem, setup)
+                .map_err(|e| sundials_failure(e, None, t0, self.y.as_slice()))?;
             let f = sys::CVodeSetMaxHnilWarns(mem, -1);
             self.check(f, FlagFamily::Cvode, "CVodeSetMaxHnilWarns")?;
         }
@@ -363,10 +309,9 @@ impl<'m> CvodeEngine<'m> {
             let f = sys::CVodeRootInit(self.mem, nsw as c_int, g);
             self.check(f, FlagFamily::Cvode, "CVodeRootInit")?;
             if nsw > 0 {
-                let f = sys::CVodeSetRootDirection(self.mem, self.rootdir.as_mut_ptr());
-                self.check(f, FlagFamily::Cvode, "CVodeSetRootDirection")?;
-                let f = sys::CVodeSetNoInactiveRootWarn(self.mem);
-                self.check(f, FlagFamily::Cvode, "CVodeSetNoInactiveRootWarn")?;
+                CVODE
+                    .set_root_directions(&self.ctx, self.mem, &mut self.rootdir, t)
+                    .map_err(|e| sundials_failure(e, None, t, self.y.as_slice()))?;
             }
         }
         Ok(())
@@ -374,54 +319,8 @@ impl<'m> CvodeEngine<'m> {
 
     /// SUNDIALS counters of the current segment.
     fn segment_stats(&self) -> Stats {
-        let mut s = Stats::default();
-        let mem = self.mem;
-        let get = |f: unsafe extern "C" fn(*mut c_void, *mut c_long) -> c_int| -> u64 {
-            let mut v: c_long = 0;
-            // SAFETY: valid memory and out-pointer.
-            let flag = unsafe { f(mem, &mut v) };
-            if flag < 0 {
-                0
-            } else {
-                v.max(0) as u64
-            }
-        };
-        s.steps = get(sys::CVodeGetNumSteps);
-        s.linear_setups = get(sys::CVodeGetNumLinSolvSetups);
-        s.error_test_failures = get(sys::CVodeGetNumErrTestFails);
-        s.nonlinear_iterations = get(sys::CVodeGetNumNonlinSolvIters);
-        s.nonlinear_conv_failures = get(sys::CVodeGetNumNonlinSolvConvFails);
-        s.jacobian_evals = get(sys::CVodeGetNumJacEvals);
-        s.rhs_evals_jacobian = get(sys::CVodeGetNumLinRhsEvals);
-        s
+        CVODE.segment_stats(self.mem)
     }
-}
-
-/// Steps per CVode/IDASolve call; between calls the engine checks that time advances.
-pub(crate) const STALL_CHUNK: u64 = 5000;
-
-/// Whether `STALL_CHUNK` steps left the time unchanged up to round-off (step size underflow,
-/// e.g. a model that fails just beyond some time whatever the step).
-pub(crate) fn stalled(t_before: f64, t_after: f64) -> bool {
-    (t_after - t_before).abs() <= 1e3 * f64::EPSILON * t_after.abs()
-}
-
-/// Turn a SUNDIALS error into an engine failure.
-pub(crate) fn sundials_failure(
-    error: SundialsError,
-    last_model_error: Option<EvalError>,
-    t: f64,
-    state: &[f64],
-) -> Failure {
-    let t = if error.t.is_finite() { error.t } else { t };
-    Failure::new(
-        ErrorKind::Sundials {
-            error: Box::new(error),
-            last_model_error,
-        },
-        t,
-        Some(state.to_vec()),
-    )
 }
 
 impl<'m> Engine for CvodeEngine<'m> {
@@ -448,24 +347,12 @@ impl<'m> Engine for CvodeEngine<'m> {
     /// model evaluations. The step budget and the stall check count the steps of this call.
     fn advance(&mut self, tout: f64, tstop: f64, max_steps: u64) -> Result<Advance, Failure> {
         if max_steps == 0 {
-            return Err(Failure::new(
-                ErrorKind::MaxSteps {
-                    max_steps: self.stats().steps,
-                },
-                self.t,
-                None,
-            ));
+            return Err(no_steps_left(self.stats().steps, self.t));
         }
-        {
-            let ud = self.ud();
-            ud.log.failure = None;
-            ud.log.last_recoverable = None;
-        }
+        self.ud().log.clear_failures();
         // SAFETY: valid memory.
-        unsafe {
-            let f = sys::CVodeSetStopTime(self.mem, tstop);
-            self.check(f, FlagFamily::Cvode, "CVodeSetStopTime")?;
-        }
+        let f = unsafe { (CVODE.set_stop_time.f)(self.mem, tstop) };
+        self.check(f, FlagFamily::Cvode, CVODE.set_stop_time.name)?;
         let mut steps: u64 = 0;
         let mut t_chunk = self.t;
         loop {
@@ -506,15 +393,13 @@ impl<'m> Engine for CvodeEngine<'m> {
             }
             if steps > 0 && steps % STALL_CHUNK == 0 {
                 if stalled(t_chunk, self.t) {
-                    let last = self.ud().log.last_recoverable.take();
-                    let _ = self.ctx.take_message();
-                    return Err(Failure::new(
-                        ErrorKind::Stalled {
-                            steps: STALL_CHUNK,
-                            last_model_error: last,
-                        },
+                    // SAFETY: no callback runs now; `ud` is a separate allocation.
+                    let log = unsafe { &mut (*self.ud).log };
+                    return Err(log.stalled_failure(
+                        &self.ctx,
+                        STALL_CHUNK,
                         self.t,
-                        Some(self.y.as_slice().to_vec()),
+                        self.y.as_slice(),
                     ));
                 }
                 t_chunk = self.t;
@@ -530,29 +415,18 @@ impl<'m> Engine for CvodeEngine<'m> {
             }
             self.root_pending = false;
             self.t = tret;
-            if let Some(f) = self.ud().log.failure.take() {
-                return Err(f);
-            }
-            if flag < 0 {
-                let last = self.ud().log.last_recoverable.take();
-                let e = self
-                    .ctx
-                    .check(flag, FlagFamily::Cvode, "CVode", tret)
-                    .unwrap_err();
-                return Err(sundials_failure(e, last, tret, self.y.as_slice()));
-            }
+            // SAFETY: no callback runs now; `ud` is a separate allocation.
+            let log = unsafe { &mut (*self.ud).log };
+            log.after_solve(flag, tret, self.y.as_slice(), || {
+                let e = self.ctx.check(flag, FlagFamily::Cvode, "CVode", tret);
+                e.unwrap_err()
+            })?;
             if flag == sys::CV_ROOT_RETURN {
                 self.root_pending = true;
                 // SAFETY: `rootsfound` has `nsw` entries.
-                let f = unsafe { sys::CVodeGetRootInfo(self.mem, self.rootsfound.as_mut_ptr()) };
-                self.check(f, FlagFamily::Cvode, "CVodeGetRootInfo")?;
-                let idx: Vec<usize> = self
-                    .rootsfound
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, r)| **r != 0)
-                    .map(|(i, _)| i)
-                    .collect();
+                let idx =
+                    unsafe { CVODE.fired_roots(&self.ctx, self.mem, &mut self.rootsfound, self.t) }
+                        .map_err(|e| sundials_failure(e, None, self.t, self.y.as_slice()))?;
                 if tret > tout && !crate::rk4::close(tret, tout) {
                     // one step may pass several output times before its root: report those
                     // first (interpolated), then the root

@@ -6,7 +6,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::error::ErrorKind;
 use crate::result::Stats;
-use crate::sundials::panic_message;
+use crate::sundials::{panic_message, Context, SundialsError};
 use crate::system::{DaeModel, EvalError, HybridModel, OdeModel, StateMut, SwitchInfo, Transition};
 
 /// An ODE model with its hybrid part, as a trait object.
@@ -324,6 +324,102 @@ impl CallbackLog {
             }
         }
     }
+}
+
+impl CallbackLog {
+    /// Forget the failures of earlier solver calls (before a new one).
+    pub(crate) fn clear_failures(&mut self) {
+        self.failure = None;
+        self.last_recoverable = None;
+    }
+
+    /// The outcome of a solver call that returned `flag` at `t` with `state`: a failure a
+    /// callback recorded comes first; then a failing flag, as the error `error` makes of it,
+    /// with the last recoverable model error (the likely cause) attached.
+    pub(crate) fn after_solve(
+        &mut self,
+        flag: c_int,
+        t: f64,
+        state: &[f64],
+        error: impl FnOnce() -> SundialsError,
+    ) -> Result<(), Failure> {
+        if let Some(f) = self.failure.take() {
+            return Err(f);
+        }
+        if flag < 0 {
+            let last = self.last_recoverable.take();
+            return Err(sundials_failure(error(), last, t, state));
+        }
+        Ok(())
+    }
+
+    /// The failure for `steps` steps that left the time `t` unchanged (the last recoverable
+    /// model error attached; the context's pending message dropped).
+    pub(crate) fn stalled_failure(
+        &mut self,
+        ctx: &Context,
+        steps: u64,
+        t: f64,
+        state: &[f64],
+    ) -> Failure {
+        let last = self.last_recoverable.take();
+        let _ = ctx.take_message();
+        Failure::new(
+            ErrorKind::Stalled {
+                steps,
+                last_model_error: last,
+            },
+            t,
+            Some(state.to_vec()),
+        )
+    }
+}
+
+/// The failure for an `advance` call given no steps at all (`steps` taken so far).
+pub(crate) fn no_steps_left(steps: u64, t: f64) -> Failure {
+    Failure::new(ErrorKind::MaxSteps { max_steps: steps }, t, None)
+}
+
+/// A Jacobian callback's model result: `Ok(false)` is an error once the model offered a
+/// Jacobian at set-up.
+pub(crate) fn jacobian_supplied(
+    callback: &'static str,
+    r: Result<bool, EvalError>,
+) -> Result<(), EvalError> {
+    match r {
+        Ok(true) => Ok(()),
+        Ok(false) => Err(EvalError::Fatal(format!(
+            "{callback} returned Ok(false) after offering a Jacobian at setup"
+        ))),
+        Err(e) => Err(e),
+    }
+}
+
+/// Steps per CVode/IDASolve call; between calls the engine checks that time advances.
+pub(crate) const STALL_CHUNK: u64 = 5000;
+
+/// Whether `STALL_CHUNK` steps left the time unchanged up to round-off (step size underflow,
+/// e.g. a model that fails just beyond some time whatever the step).
+pub(crate) fn stalled(t_before: f64, t_after: f64) -> bool {
+    (t_after - t_before).abs() <= 1e3 * f64::EPSILON * t_after.abs()
+}
+
+/// Turn a SUNDIALS error into an engine failure.
+pub(crate) fn sundials_failure(
+    error: SundialsError,
+    last_model_error: Option<EvalError>,
+    t: f64,
+    state: &[f64],
+) -> Failure {
+    let t = if error.t.is_finite() { error.t } else { t };
+    Failure::new(
+        ErrorKind::Sundials {
+            error: Box::new(error),
+            last_model_error,
+        },
+        t,
+        Some(state.to_vec()),
+    )
 }
 
 /// Column-major index of the first non-finite entry of a matrix.

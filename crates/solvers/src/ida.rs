@@ -5,19 +5,18 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use sundials_sys as sys;
 
-use crate::cvode::{stalled, sundials_failure, STALL_CHUNK};
 use crate::engine::{
-    check_finite, first_non_finite, first_non_finite_mat, guarded, guarded_plain, Advance,
-    CallbackLog, DaeSystem, Engine, Failure,
+    check_finite, first_non_finite, first_non_finite_mat, guarded, guarded_plain,
+    jacobian_supplied, no_steps_left, stalled, sundials_failure, Advance, CallbackLog, DaeSystem,
+    Engine, Failure, STALL_CHUNK,
 };
-use crate::error::ErrorKind;
-use crate::options::{Options, Tolerance};
+use crate::options::Options;
 use crate::result::Stats;
 use crate::sundials::{
-    dense_view_mut, vec_view, vec_view_mut, Context, DenseLinearSolver, DenseMatrix, FlagFamily,
-    NVector, SundialsError,
+    dense_view_mut, root_view_mut, vec_view, vec_view_mut, Context, DenseLinearSolver, DenseMatrix,
+    FlagFamily, NVector, Setup, SundialsError, IDA,
 };
-use crate::system::{EvalError, HybridModel, StateMut, Transition};
+use crate::system::{HybridModel, StateMut, Transition};
 
 /// Data reachable from the C callbacks and from the engine between IDA calls.
 pub(crate) struct DaeUserData<'m> {
@@ -54,11 +53,7 @@ unsafe extern "C" fn ida_root(
     let ud = &mut *(data as *mut DaeUserData);
     let y = vec_view(yy);
     let yp = vec_view(yp);
-    let g: &mut [f64] = if ud.log.nsw == 0 {
-        &mut []
-    } else {
-        std::slice::from_raw_parts_mut(gout, ud.log.nsw)
-    };
+    let g = root_view_mut(gout, ud.log.nsw);
     ud.log.switch_evals += 1;
     let model = &mut *ud.model;
     g.fill(f64::NAN);
@@ -88,13 +83,10 @@ unsafe extern "C" fn ida_jac(
     j.fill(0.0);
     let model = &mut *ud.model;
     let out = catch_unwind(AssertUnwindSafe(|| {
-        match model.dae_jacobian(t, cj, y, yp, r, j.as_mut()) {
-            Ok(true) => Ok(()),
-            Ok(false) => Err(EvalError::Fatal(
-                "dae_jacobian returned Ok(false) after offering a Jacobian at setup".into(),
-            )),
-            Err(e) => Err(e),
-        }
+        jacobian_supplied(
+            "dae_jacobian",
+            model.dae_jacobian(t, cj, y, yp, r, j.as_mut()),
+        )
     }));
     let bad = first_non_finite_mat(j.as_ref());
     ud.log.settle("dae_jacobian", t, y, out, bad, true)
@@ -207,39 +199,17 @@ impl<'m> IdaEngine<'m> {
         unsafe {
             let f = sys::IDAInit(mem, Some(ida_res), t0, self.yy.raw(), self.yp.raw());
             self.check(f, FlagFamily::Ida, "IDAInit")?;
-            match &opts.atol {
-                Tolerance::Scalar(a) => {
-                    let f = sys::IDASStolerances(mem, opts.rtol, *a);
-                    self.check(f, FlagFamily::Ida, "IDASStolerances")?;
-                }
-                Tolerance::Vector(v) => {
-                    let av = NVector::from_slice(v, &self.ctx)
-                        .map_err(|e| sundials_failure(e, None, t0, self.yy.as_slice()))?;
-                    let f = sys::IDASVtolerances(mem, opts.rtol, av.raw());
-                    self.check(f, FlagFamily::Ida, "IDASVtolerances")?;
-                    self._abstol = Some(av);
-                }
-            }
-            let f = sys::IDASetUserData(mem, self.ud as *mut c_void);
-            self.check(f, FlagFamily::Ida, "IDASetUserData")?;
-            let f = sys::IDASetLinearSolver(mem, self.ls.raw(), self.mat.raw());
-            self.check(f, FlagFamily::IdaLs, "IDASetLinearSolver")?;
-            if let Some(q) = opts.max_order {
-                let f = sys::IDASetMaxOrd(mem, q as c_int);
-                self.check(f, FlagFamily::Ida, "IDASetMaxOrd")?;
-            }
-            if let Some(h0) = opts.h0 {
-                let f = sys::IDASetInitStep(mem, h0);
-                self.check(f, FlagFamily::Ida, "IDASetInitStep")?;
-            }
-            if let Some(hmax) = opts.hmax {
-                let f = sys::IDASetMaxStep(mem, hmax);
-                self.check(f, FlagFamily::Ida, "IDASetMaxStep")?;
-            }
-            if let Some(hmin) = opts.hmin {
-                let f = sys::IDASetMinStep(mem, hmin);
-                self.check(f, FlagFamily::Ida, "IDASetMinStep")?;
-            }
+            let setup = Setup {
+                ctx: &self.ctx,
+                user_data: self.ud as *mut c_void,
+                ls: &self.ls,
+                mat: &self.mat,
+                opts,
+                t: self.t,
+            };
+            self._abstol = IDA
+                .configure(mem, setup)
+                .map_err(|e| sundials_failure(e, None, t0, self.yy.as_slice()))?;
             // Algebraic variables take part in the error test (the IDA default) unless the
             // options suppress them (the id vector is set before the first solve).
             let sup = if opts.ida_suppress_algebraic {
@@ -305,10 +275,8 @@ impl<'m> IdaEngine<'m> {
             let f = sys::IDARootInit(self.mem, nsw as c_int, g);
             self.check(f, FlagFamily::Ida, "IDARootInit")?;
             if nsw > 0 {
-                let f = sys::IDASetRootDirection(self.mem, self.rootdir.as_mut_ptr());
-                self.check(f, FlagFamily::Ida, "IDASetRootDirection")?;
-                let f = sys::IDASetNoInactiveRootWarn(self.mem);
-                self.check(f, FlagFamily::Ida, "IDASetNoInactiveRootWarn")?;
+                IDA.set_root_directions(&self.ctx, self.mem, &mut self.rootdir, t)
+                    .map_err(|e| sundials_failure(e, None, t, self.yy.as_slice()))?;
             }
         }
         Ok(())
@@ -324,25 +292,11 @@ impl<'m> IdaEngine<'m> {
         } else {
             t + min_dist
         };
-        {
-            let ud = self.ud();
-            ud.log.failure = None;
-            ud.log.last_recoverable = None;
-        }
+        self.ud().log.clear_failures();
         self.calc_ic_calls += 1;
         // SAFETY: valid memory and vectors.
         let flag = unsafe { sys::IDACalcIC(self.mem, sys::IDA_YA_YDP_INIT, tout1) };
-        if let Some(f) = self.ud().log.failure.take() {
-            return Err(f);
-        }
-        if flag < 0 {
-            let last = self.ud().log.last_recoverable.take();
-            let e = self
-                .ctx
-                .check(flag, FlagFamily::Ida, "IDACalcIC", t)
-                .unwrap_err();
-            return Err(sundials_failure(e, last, t, self.yy.as_slice()));
-        }
+        self.after_solve(flag, "IDACalcIC", t)?;
         // SAFETY: valid memory and vectors of the right length.
         let f = unsafe { sys::IDAGetConsistentIC(self.mem, self.yy.raw(), self.yp.raw()) };
         self.check(f, FlagFamily::Ida, "IDAGetConsistentIC")?;
@@ -350,26 +304,17 @@ impl<'m> IdaEngine<'m> {
     }
 
     fn segment_stats(&self) -> Stats {
-        let mut s = Stats::default();
-        let mem = self.mem;
-        let get = |f: unsafe extern "C" fn(*mut c_void, *mut c_long) -> c_int| -> u64 {
-            let mut v: c_long = 0;
-            // SAFETY: valid memory and out-pointer.
-            let flag = unsafe { f(mem, &mut v) };
-            if flag < 0 {
-                0
-            } else {
-                v.max(0) as u64
-            }
-        };
-        s.steps = get(sys::IDAGetNumSteps);
-        s.linear_setups = get(sys::IDAGetNumLinSolvSetups);
-        s.error_test_failures = get(sys::IDAGetNumErrTestFails);
-        s.nonlinear_iterations = get(sys::IDAGetNumNonlinSolvIters);
-        s.nonlinear_conv_failures = get(sys::IDAGetNumNonlinSolvConvFails);
-        s.jacobian_evals = get(sys::IDAGetNumJacEvals);
-        s.rhs_evals_jacobian = get(sys::IDAGetNumLinResEvals);
-        s
+        IDA.segment_stats(self.mem)
+    }
+
+    /// [`CallbackLog::after_solve`] for `function`'s return `flag` at `t`.
+    fn after_solve(&mut self, flag: c_int, function: &'static str, t: f64) -> Result<(), Failure> {
+        // SAFETY: no callback runs now; `ud` is a separate allocation.
+        let log = unsafe { &mut (*self.ud).log };
+        log.after_solve(flag, t, self.yy.as_slice(), || {
+            let e = self.ctx.check(flag, FlagFamily::Ida, function, t);
+            e.unwrap_err()
+        })
     }
 }
 
@@ -392,19 +337,9 @@ impl<'m> Engine for IdaEngine<'m> {
 
     fn advance(&mut self, tout: f64, tstop: f64, max_steps: u64) -> Result<Advance, Failure> {
         if max_steps == 0 {
-            return Err(Failure::new(
-                ErrorKind::MaxSteps {
-                    max_steps: self.stats().steps,
-                },
-                self.t,
-                None,
-            ));
+            return Err(no_steps_left(self.stats().steps, self.t));
         }
-        {
-            let ud = self.ud();
-            ud.log.failure = None;
-            ud.log.last_recoverable = None;
-        }
+        self.ud().log.clear_failures();
         let mut left = max_steps;
         let (flag, tret) = loop {
             let chunk = left.min(STALL_CHUNK);
@@ -413,8 +348,8 @@ impl<'m> Engine for IdaEngine<'m> {
             // SAFETY: valid memory and vectors; callbacks reach `ud` while the solver runs and
             // no Rust reference to it is held across the call.
             let flag = unsafe {
-                let f = sys::IDASetStopTime(self.mem, tstop);
-                self.check(f, FlagFamily::Ida, "IDASetStopTime")?;
+                let f = (IDA.set_stop_time.f)(self.mem, tstop);
+                self.check(f, FlagFamily::Ida, IDA.set_stop_time.name)?;
                 let f = sys::IDASetMaxNumSteps(self.mem, chunk as c_long);
                 self.check(f, FlagFamily::Ida, "IDASetMaxNumSteps")?;
                 sys::IDASolve(
@@ -430,43 +365,19 @@ impl<'m> Engine for IdaEngine<'m> {
             if flag == sys::IDA_TOO_MUCH_WORK && self.ud().log.failure.is_none() && left > chunk {
                 left -= chunk;
                 if stalled(t_before, tret) {
-                    let last = self.ud().log.last_recoverable.take();
-                    let _ = self.ctx.take_message();
-                    return Err(Failure::new(
-                        ErrorKind::Stalled {
-                            steps: chunk,
-                            last_model_error: last,
-                        },
-                        tret,
-                        Some(self.yy.as_slice().to_vec()),
-                    ));
+                    // SAFETY: no callback runs now; `ud` is a separate allocation.
+                    let log = unsafe { &mut (*self.ud).log };
+                    return Err(log.stalled_failure(&self.ctx, chunk, tret, self.yy.as_slice()));
                 }
                 continue; // the solver may be called again after IDA_TOO_MUCH_WORK
             }
             break (flag, tret);
         };
-        if let Some(f) = self.ud().log.failure.take() {
-            return Err(f);
-        }
-        if flag < 0 {
-            let last = self.ud().log.last_recoverable.take();
-            let e = self
-                .ctx
-                .check(flag, FlagFamily::Ida, "IDASolve", tret)
-                .unwrap_err();
-            return Err(sundials_failure(e, last, tret, self.yy.as_slice()));
-        }
+        self.after_solve(flag, "IDASolve", tret)?;
         if flag == sys::IDA_ROOT_RETURN {
             // SAFETY: `rootsfound` has `nsw` entries.
-            let f = unsafe { sys::IDAGetRootInfo(self.mem, self.rootsfound.as_mut_ptr()) };
-            self.check(f, FlagFamily::Ida, "IDAGetRootInfo")?;
-            let idx: Vec<usize> = self
-                .rootsfound
-                .iter()
-                .enumerate()
-                .filter(|(_, r)| **r != 0)
-                .map(|(i, _)| i)
-                .collect();
+            let idx = unsafe { IDA.fired_roots(&self.ctx, self.mem, &mut self.rootsfound, self.t) }
+                .map_err(|e| sundials_failure(e, None, self.t, self.yy.as_slice()))?;
             return Ok(Advance::Root(idx));
         }
         Ok(Advance::Reached)

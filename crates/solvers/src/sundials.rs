@@ -15,11 +15,14 @@
 //! The `unsafe` slice views used inside `extern "C"` callbacks are crate-private.
 
 use std::cell::RefCell;
-use std::ffi::{c_char, c_int, c_void, CStr};
+use std::ffi::{c_char, c_int, c_long, c_void, CStr};
 use std::fmt;
 use std::rc::Rc;
 
 use sundials_sys as sys;
+
+use crate::options::{Options, Tolerance};
+use crate::result::Stats;
 
 /// A failing SUNDIALS return flag.
 #[derive(Debug, Clone, PartialEq)]
@@ -418,6 +421,257 @@ impl Drop for DenseLinearSolver {
         unsafe {
             sys::SUNLinSolFree(self.raw);
         }
+    }
+}
+
+/// A SUNDIALS function with its name (for error messages).
+#[derive(Clone, Copy)]
+pub(crate) struct Named<F> {
+    pub f: F,
+    pub name: &'static str,
+}
+
+macro_rules! named {
+    ($name:ident) => {
+        Named {
+            f: sys::$name,
+            name: stringify!($name),
+        }
+    };
+}
+
+/// `int f(void *mem, A a)`: the shape of most integrator set-up and query functions.
+type MemFn<A> = unsafe extern "C" fn(*mut c_void, A) -> c_int;
+
+/// The entry points that CVODE and IDA both have with the same arguments (and different
+/// names), so that one piece of code drives either integrator's set-up, root registration
+/// and counters.
+pub(crate) struct IntegratorApi {
+    /// Return codes of the integrator functions.
+    pub family: FlagFamily,
+    /// Return codes of the linear-solver interface.
+    pub ls_family: FlagFamily,
+    pub ss_tolerances: Named<unsafe extern "C" fn(*mut c_void, f64, f64) -> c_int>,
+    pub sv_tolerances: Named<unsafe extern "C" fn(*mut c_void, f64, sys::N_Vector) -> c_int>,
+    pub set_user_data: Named<MemFn<*mut c_void>>,
+    pub set_linear_solver:
+        Named<unsafe extern "C" fn(*mut c_void, sys::SUNLinearSolver, sys::SUNMatrix) -> c_int>,
+    pub set_max_ord: Named<MemFn<c_int>>,
+    pub set_init_step: Named<MemFn<f64>>,
+    pub set_max_step: Named<MemFn<f64>>,
+    pub set_min_step: Named<MemFn<f64>>,
+    pub set_stop_time: Named<MemFn<f64>>,
+    pub set_root_direction: Named<MemFn<*mut c_int>>,
+    pub set_no_inactive_root_warn: Named<unsafe extern "C" fn(*mut c_void) -> c_int>,
+    pub get_root_info: Named<MemFn<*mut c_int>>,
+    /// Counters, in the order of [`IntegratorApi::segment_stats`]: steps, linear-solver
+    /// set-ups, error-test failures, nonlinear iterations, nonlinear convergence failures,
+    /// Jacobian evaluations, rhs/residual evaluations for difference-quotient Jacobians.
+    pub counters: [MemFn<*mut c_long>; 7],
+}
+
+/// CVODE's entry points.
+pub(crate) const CVODE: IntegratorApi = IntegratorApi {
+    family: FlagFamily::Cvode,
+    ls_family: FlagFamily::CvodeLs,
+    ss_tolerances: named!(CVodeSStolerances),
+    sv_tolerances: named!(CVodeSVtolerances),
+    set_user_data: named!(CVodeSetUserData),
+    set_linear_solver: named!(CVodeSetLinearSolver),
+    set_max_ord: named!(CVodeSetMaxOrd),
+    set_init_step: named!(CVodeSetInitStep),
+    set_max_step: named!(CVodeSetMaxStep),
+    set_min_step: named!(CVodeSetMinStep),
+    set_stop_time: named!(CVodeSetStopTime),
+    set_root_direction: named!(CVodeSetRootDirection),
+    set_no_inactive_root_warn: named!(CVodeSetNoInactiveRootWarn),
+    get_root_info: named!(CVodeGetRootInfo),
+    counters: [
+        sys::CVodeGetNumSteps,
+        sys::CVodeGetNumLinSolvSetups,
+        sys::CVodeGetNumErrTestFails,
+        sys::CVodeGetNumNonlinSolvIters,
+        sys::CVodeGetNumNonlinSolvConvFails,
+        sys::CVodeGetNumJacEvals,
+        sys::CVodeGetNumLinRhsEvals,
+    ],
+};
+
+/// IDA's entry points.
+pub(crate) const IDA: IntegratorApi = IntegratorApi {
+    family: FlagFamily::Ida,
+    ls_family: FlagFamily::IdaLs,
+    ss_tolerances: named!(IDASStolerances),
+    sv_tolerances: named!(IDASVtolerances),
+    set_user_data: named!(IDASetUserData),
+    set_linear_solver: named!(IDASetLinearSolver),
+    set_max_ord: named!(IDASetMaxOrd),
+    set_init_step: named!(IDASetInitStep),
+    set_max_step: named!(IDASetMaxStep),
+    set_min_step: named!(IDASetMinStep),
+    set_stop_time: named!(IDASetStopTime),
+    set_root_direction: named!(IDASetRootDirection),
+    set_no_inactive_root_warn: named!(IDASetNoInactiveRootWarn),
+    get_root_info: named!(IDAGetRootInfo),
+    counters: [
+        sys::IDAGetNumSteps,
+        sys::IDAGetNumLinSolvSetups,
+        sys::IDAGetNumErrTestFails,
+        sys::IDAGetNumNonlinSolvIters,
+        sys::IDAGetNumNonlinSolvConvFails,
+        sys::IDAGetNumJacEvals,
+        sys::IDAGetNumLinResEvals,
+    ],
+};
+
+/// What [`IntegratorApi::configure`] sets on an initialised integrator.
+pub(crate) struct Setup<'a> {
+    pub ctx: &'a Context,
+    pub user_data: *mut c_void,
+    pub ls: &'a DenseLinearSolver,
+    pub mat: &'a DenseMatrix,
+    pub opts: &'a Options,
+    /// Solver time, for error messages (s).
+    pub t: f64,
+}
+
+impl IntegratorApi {
+    /// `flag` through [`Context::check`] in the integrator's family.
+    fn check(
+        &self,
+        ctx: &Context,
+        flag: c_int,
+        f: &'static str,
+        t: f64,
+    ) -> Result<(), SundialsError> {
+        ctx.check(flag, self.family, f, t).map(|_| ())
+    }
+
+    /// The set-up both integrators share, in this order: tolerances (scalar or per component),
+    /// user data, linear solver and matrix, then the maximum order and the initial, largest and
+    /// smallest step where `opts` gives them. Returns the absolute-tolerance vector, if any.
+    ///
+    /// # Safety
+    /// `mem` must be this integrator's memory after its `Init`; `s.ls`, `s.mat` and the
+    /// returned vector must belong to `s.ctx` and outlive `mem`.
+    pub(crate) unsafe fn configure(
+        &self,
+        mem: *mut c_void,
+        s: Setup<'_>,
+    ) -> Result<Option<NVector>, SundialsError> {
+        let (ctx, opts, t) = (s.ctx, s.opts, s.t);
+        let mut abstol = None;
+        match &opts.atol {
+            Tolerance::Scalar(a) => {
+                let f = (self.ss_tolerances.f)(mem, opts.rtol, *a);
+                self.check(ctx, f, self.ss_tolerances.name, t)?;
+            }
+            Tolerance::Vector(v) => {
+                let av = NVector::from_slice(v, ctx)?;
+                let f = (self.sv_tolerances.f)(mem, opts.rtol, av.raw());
+                self.check(ctx, f, self.sv_tolerances.name, t)?;
+                abstol = Some(av);
+            }
+        }
+        let f = (self.set_user_data.f)(mem, s.user_data);
+        self.check(ctx, f, self.set_user_data.name, t)?;
+        let f = (self.set_linear_solver.f)(mem, s.ls.raw(), s.mat.raw());
+        ctx.check(f, self.ls_family, self.set_linear_solver.name, t)?;
+        if let Some(q) = opts.max_order {
+            let f = (self.set_max_ord.f)(mem, q as c_int);
+            self.check(ctx, f, self.set_max_ord.name, t)?;
+        }
+        let steps = [
+            (opts.h0, self.set_init_step),
+            (opts.hmax, self.set_max_step),
+            (opts.hmin, self.set_min_step),
+        ];
+        for (value, set) in steps {
+            if let Some(h) = value {
+                let f = (set.f)(mem, h);
+                self.check(ctx, f, set.name, t)?;
+            }
+        }
+        Ok(abstol)
+    }
+
+    /// After the integrator's `RootInit` with `rootdir.len() > 0` functions: their directions,
+    /// and no warning about functions that are zero at the start.
+    ///
+    /// # Safety
+    /// `mem` must be this integrator's memory with `rootdir.len()` root functions registered.
+    pub(crate) unsafe fn set_root_directions(
+        &self,
+        ctx: &Context,
+        mem: *mut c_void,
+        rootdir: &mut [c_int],
+        t: f64,
+    ) -> Result<(), SundialsError> {
+        let f = (self.set_root_direction.f)(mem, rootdir.as_mut_ptr());
+        self.check(ctx, f, self.set_root_direction.name, t)?;
+        let f = (self.set_no_inactive_root_warn.f)(mem);
+        self.check(ctx, f, self.set_no_inactive_root_warn.name, t)
+    }
+
+    /// After a root return: the indices of the switching functions that crossed zero
+    /// (`rootsfound` has one entry per registered function).
+    ///
+    /// # Safety
+    /// `mem` must be this integrator's memory with `rootsfound.len()` root functions.
+    pub(crate) unsafe fn fired_roots(
+        &self,
+        ctx: &Context,
+        mem: *mut c_void,
+        rootsfound: &mut [c_int],
+        t: f64,
+    ) -> Result<Vec<usize>, SundialsError> {
+        let f = (self.get_root_info.f)(mem, rootsfound.as_mut_ptr());
+        self.check(ctx, f, self.get_root_info.name, t)?;
+        Ok(rootsfound
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| **r != 0)
+            .map(|(i, _)| i)
+            .collect())
+    }
+
+    /// The integrator's counters since its last (re)initialisation (a counter it cannot
+    /// report counts zero).
+    pub(crate) fn segment_stats(&self, mem: *mut c_void) -> Stats {
+        let get = |f: MemFn<*mut c_long>| -> u64 {
+            let mut v: c_long = 0;
+            // SAFETY: `mem` is this integrator's valid memory (callers' contract) and `v` a
+            // valid out-pointer.
+            let flag = unsafe { f(mem, &mut v) };
+            if flag < 0 {
+                0
+            } else {
+                v.max(0) as u64
+            }
+        };
+        let [steps, setups, err_fails, nl_iters, nl_fails, jac_evals, fd_evals] = self.counters;
+        Stats {
+            steps: get(steps),
+            linear_setups: get(setups),
+            error_test_failures: get(err_fails),
+            nonlinear_iterations: get(nl_iters),
+            nonlinear_conv_failures: get(nl_fails),
+            jacobian_evals: get(jac_evals),
+            rhs_evals_jacobian: get(fd_evals),
+            ..Stats::default()
+        }
+    }
+}
+
+/// Borrowed write view of the switching-function output passed to a root callback.
+///
+/// # Safety
+/// `gout` must point to `n` writable values (or `n == 0`), not aliased while the view lives.
+pub(crate) unsafe fn root_view_mut<'a>(gout: *mut sys::sunrealtype, n: usize) -> &'a mut [f64] {
+    if n == 0 {
+        &mut []
+    } else {
+        std::slice::from_raw_parts_mut(gout, n)
     }
 }
 
