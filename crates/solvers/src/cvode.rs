@@ -7,8 +7,8 @@ use sundials_sys as sys;
 
 use crate::engine::{
     check_finite, first_non_finite, first_non_finite_mat, guarded, guarded_plain,
-    jacobian_supplied, no_steps_left, stalled, sundials_failure, Advance, CallbackLog, Engine,
-    Failure, OdeSystem, STALL_CHUNK,
+    jacobian_supplied, no_steps_left, root_directions, stalled, sundials_failure, Advance,
+    CallbackLog, Engine, Failure, OdeSystem, STALL_CHUNK,
 };
 use crate::options::Options;
 use crate::result::Stats;
@@ -293,13 +293,8 @@ impl<'m> CvodeEngine<'m> {
         let t = self.t;
         let ud = self.ud();
         let model = &mut *ud.model;
-        let (nsw, dirs) = guarded_plain("num_switches/switch_info", t, || {
-            let n = model.num_switches();
-            let d: Vec<c_int> = (0..n)
-                .map(|i| model.switch_info(i).direction.as_sundials() as c_int)
-                .collect();
-            (n, d)
-        })?;
+        let dirs = guarded_plain("num_switches/switch_info", t, || root_directions(model))?;
+        let nsw = dirs.len();
         ud.log.nsw = nsw;
         self.rootdir = dirs;
         self.rootsfound = vec![0; nsw];

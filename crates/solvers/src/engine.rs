@@ -375,6 +375,14 @@ impl CallbackLog {
     }
 }
 
+/// The SUNDIALS root directions of the model's switching functions in its current mode (one
+/// per function).
+pub(crate) fn root_directions<M: HybridModel + ?Sized>(model: &M) -> Vec<c_int> {
+    (0..model.num_switches())
+        .map(|i| model.switch_info(i).direction.as_sundials() as c_int)
+        .collect()
+}
+
 /// The failure for an `advance` call given no steps at all (`steps` taken so far).
 pub(crate) fn no_steps_left(steps: u64, t: f64) -> Failure {
     Failure::new(ErrorKind::MaxSteps { max_steps: steps }, t, None)

@@ -7,8 +7,8 @@ use sundials_sys as sys;
 
 use crate::engine::{
     check_finite, first_non_finite, first_non_finite_mat, guarded, guarded_plain,
-    jacobian_supplied, no_steps_left, stalled, sundials_failure, Advance, CallbackLog, DaeSystem,
-    Engine, Failure, STALL_CHUNK,
+    jacobian_supplied, no_steps_left, root_directions, stalled, sundials_failure, Advance,
+    CallbackLog, DaeSystem, Engine, Failure, STALL_CHUNK,
 };
 use crate::options::Options;
 use crate::result::Stats;
@@ -252,15 +252,12 @@ impl<'m> IdaEngine<'m> {
         let n = self.yy.len();
         let ud = self.ud();
         let model = &mut *ud.model;
-        let (flags, nsw, dirs) = guarded_plain("differential_flags/switch_info", t, || {
+        let (flags, dirs) = guarded_plain("differential_flags/switch_info", t, || {
             let mut flags = vec![true; n];
             model.differential_flags(&mut flags);
-            let k = model.num_switches();
-            let d: Vec<c_int> = (0..k)
-                .map(|i| model.switch_info(i).direction.as_sundials() as c_int)
-                .collect();
-            (flags, k, d)
+            (flags, root_directions(model))
         })?;
+        let nsw = dirs.len();
         ud.log.nsw = nsw;
         for (v, d) in self.id.as_mut_slice().iter_mut().zip(&flags) {
             *v = if *d { 1.0 } else { 0.0 };
