@@ -7,6 +7,9 @@
 
 use dycurv_solvers::*;
 
+mod common;
+use common::tolerances;
+
 const G: f64 = 9.81;
 const H0: f64 = 10.0;
 const E: f64 = 0.8;
@@ -84,6 +87,29 @@ fn info(i: usize) -> SwitchInfo {
     }
 }
 
+/// The transition of both forms: at an impact (guard 0) `impact` reverses the velocity and the
+/// flight count rises (new mode and state); at the apex (guard 1) only a note.
+fn bounce_or_apex(
+    bounces: &mut usize,
+    fired: &[usize],
+    impact: impl FnOnce() -> Result<(), EvalError>,
+) -> Result<Transition, EvalError> {
+    if fired.contains(&0) {
+        impact()?;
+        *bounces += 1;
+        return Ok(Transition {
+            mode_changed: true,
+            state_changed: true,
+            note: None,
+        });
+    }
+    Ok(Transition {
+        mode_changed: false,
+        state_changed: false,
+        note: Some("apex".into()),
+    })
+}
+
 impl HybridModel for Ball {
     fn num_switches(&self) -> usize {
         2
@@ -100,22 +126,12 @@ impl HybridModel for Ball {
         fired: &[usize],
         state: StateMut<'_>,
     ) -> Result<Transition, EvalError> {
-        if fired.contains(&0) {
+        bounce_or_apex(&mut self.bounces, fired, || {
             let StateMut::Ode(x) = state else {
                 return Err(EvalError::Fatal("form".into()));
             };
             x[1] *= -E;
-            self.bounces += 1;
-            return Ok(Transition {
-                mode_changed: true,
-                state_changed: true,
-                note: None,
-            });
-        }
-        Ok(Transition {
-            mode_changed: false,
-            state_changed: false,
-            note: Some("apex".into()),
+            Ok(())
         })
     }
 }
@@ -168,35 +184,22 @@ impl HybridModel for BallDae {
         fired: &[usize],
         state: StateMut<'_>,
     ) -> Result<Transition, EvalError> {
-        if fired.contains(&0) {
+        bounce_or_apex(&mut self.bounces, fired, || {
             let StateMut::Dae { y, yp } = state else {
                 return Err(EvalError::Fatal("form".into()));
             };
             y[1] *= -E;
             yp[0] = y[1];
             // y[2] (energy) is left stale on purpose: IDACalcIC must repair it.
-            self.bounces += 1;
-            return Ok(Transition {
-                mode_changed: true,
-                state_changed: true,
-                note: None,
-            });
-        }
-        Ok(Transition {
-            mode_changed: false,
-            state_changed: false,
-            note: Some("apex".into()),
+            Ok(())
         })
     }
 }
 
 fn options() -> Options {
     Options {
-        t_end: T_END,
-        rtol: 1e-11,
-        atol: Tolerance::Scalar(1e-11),
         output_interval: Some(0.05),
-        ..Options::default()
+        ..tolerances(T_END, 1e-11, 1e-11)
     }
 }
 

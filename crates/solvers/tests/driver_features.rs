@@ -3,6 +3,9 @@
 
 use dycurv_solvers::*;
 
+mod common;
+use common::{every_solver, mode_change, tolerances};
+
 /// `x' = +1` in mode A, `x' = -1` in mode B; mode A's guard is a schedule that turns negative
 /// just after `t = 1` (discontinuous in t), declared as a stop time. Exact: `x = t` up to 1, then
 /// `x = 2 - t`.
@@ -49,11 +52,7 @@ impl HybridModel for Schedule {
         _s: StateMut<'_>,
     ) -> Result<Transition, EvalError> {
         self.b = true;
-        Ok(Transition {
-            mode_changed: true,
-            state_changed: false,
-            note: None,
-        })
+        Ok(mode_change(None))
     }
     fn stop_times(&self, t0: f64, t1: f64) -> Vec<f64> {
         if self.declare_stop && t0 < 1.0 && 1.0 <= t1 {
@@ -65,24 +64,14 @@ impl HybridModel for Schedule {
 }
 
 fn all_ode_solvers() -> Vec<Solver> {
-    vec![
-        Solver::Rk4 {
-            schedule: StepSchedule::Fixed(0.03),
-        },
-        Solver::CvodeBdf,
-        Solver::CvodeAdams,
-        Solver::Ida,
-    ]
+    every_solver(0.03)
 }
 
 #[test]
 fn stop_time_is_met_exactly_and_its_guard_fires_there() {
     let opts = Options {
-        t_end: 2.0,
-        rtol: 1e-10,
-        atol: Tolerance::Scalar(1e-12),
         output_times: vec![0.5, 1.5],
-        ..Options::default()
+        ..tolerances(2.0, 1e-10, 1e-12)
     };
     for s in all_ode_solvers() {
         let mut m = Schedule {
@@ -127,12 +116,7 @@ fn stop_time_is_met_exactly_and_its_guard_fires_there() {
 
 #[test]
 fn without_stop_time_root_finding_locates_the_discontinuous_guard() {
-    let opts = Options {
-        t_end: 2.0,
-        rtol: 1e-10,
-        atol: Tolerance::Scalar(1e-12),
-        ..Options::default()
-    };
+    let opts = tolerances(2.0, 1e-10, 1e-12);
     for s in all_ode_solvers() {
         let mut m = Schedule {
             b: false,

@@ -4,6 +4,9 @@
 
 use dycurv_solvers::*;
 
+mod common;
+use common::{every_solver, mode_change};
+
 /// x' = -x, with switchable misbehaviour after t = 0.5.
 struct Decay {
     panic_in: &'static str,
@@ -125,14 +128,7 @@ fn opts() -> Options {
 }
 
 fn solvers() -> Vec<Solver> {
-    vec![
-        Solver::Rk4 {
-            schedule: StepSchedule::Fixed(1e-3),
-        },
-        Solver::CvodeBdf,
-        Solver::CvodeAdams,
-        Solver::Ida,
-    ]
+    every_solver(1e-3)
 }
 
 #[test]
@@ -410,11 +406,7 @@ impl HybridModel for Relay {
         _s: StateMut<'_>,
     ) -> Result<Transition, EvalError> {
         self.up = !self.up;
-        Ok(Transition {
-            mode_changed: true,
-            state_changed: false,
-            note: None,
-        })
+        Ok(mode_change(None))
     }
 }
 

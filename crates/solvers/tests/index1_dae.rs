@@ -8,6 +8,9 @@
 
 use dycurv_solvers::*;
 
+mod common;
+use common::{mode_change, tolerances};
+
 const XS: f64 = 0.3;
 
 fn t_switch() -> f64 {
@@ -71,23 +74,16 @@ impl HybridModel for Cubic {
         _s: StateMut<'_>,
     ) -> Result<Transition, EvalError> {
         self.c = 2.0;
-        Ok(Transition {
-            mode_changed: true,
-            state_changed: false,
-            note: Some("c: 1 -> 2".into()),
-        })
+        Ok(mode_change(Some("c: 1 -> 2")))
     }
 }
 
 #[test]
 fn calc_ic_repairs_inconsistent_start_and_constraint_holds_through_a_mode_change() {
     let opts = Options {
-        t_end: 10.0,
-        rtol: 1e-9,
-        atol: Tolerance::Scalar(1e-11),
         output_interval: Some(0.1),
         record_event_samples: true,
-        ..Options::default()
+        ..tolerances(10.0, 1e-9, 1e-11)
     };
     let mut m = Cubic { c: 1.0 };
     // z0 = 5 and x'(0) = 0 are inconsistent (consistent: z0 = 1, x'(0) = -1).
@@ -147,11 +143,8 @@ fn calc_ic_repairs_inconsistent_start_and_constraint_holds_through_a_mode_change
 #[test]
 fn consistent_start_without_calc_ic() {
     let opts = Options {
-        t_end: 2.0,
-        rtol: 1e-9,
-        atol: Tolerance::Scalar(1e-11),
         calc_ic_at_start: false,
-        ..Options::default()
+        ..tolerances(2.0, 1e-9, 1e-11)
     };
     let r = Solver::Ida.simulate_dae(
         &mut Cubic { c: 1.0 },

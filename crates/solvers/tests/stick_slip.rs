@@ -14,6 +14,9 @@
 
 use dycurv_solvers::*;
 
+mod common;
+use common::tolerances;
+
 const M: f64 = 1.0;
 const K: f64 = 100.0;
 const FS: f64 = 10.0;
@@ -198,13 +201,10 @@ fn check(r: &SimResult, label: &str, tol: f64) {
 
 fn options() -> Options {
     Options {
-        t_end: 3.0,
-        rtol: 1e-10,
-        atol: Tolerance::Scalar(1e-12),
         output_interval: Some(0.01),
         chatter_window: 0.01,
         chatter_max_events: 3,
-        ..Options::default()
+        ..tolerances(3.0, 1e-10, 1e-12)
     }
 }
 

@@ -8,6 +8,9 @@
 
 use dycurv_solvers::*;
 
+mod common;
+use common::tolerances;
+
 const LAMBDA: f64 = -1e4;
 const T_END: f64 = 10.0;
 
@@ -33,11 +36,8 @@ fn max_error(r: &SimResult) -> f64 {
 
 fn opts(rtol: f64, atol: f64) -> Options {
     Options {
-        t_end: T_END,
-        rtol,
-        atol: Tolerance::Scalar(atol),
         output_interval: Some(0.01),
-        ..Options::default()
+        ..tolerances(T_END, rtol, atol)
     }
 }
 
