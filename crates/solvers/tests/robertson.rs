@@ -203,17 +203,23 @@ fn cvode_bdf_robertson() {
     );
 }
 
-#[test]
-fn ida_robertson_dae_dq_jacobian() {
-    let mut m = RobertsonDae { analytic: false };
-    let r = Solver::Ida.simulate_dae(
+/// IDA on the DAE form from the consistent start `y = (1, 0, 0)`, `y' = (-k1, k1, 0)`, with the
+/// analytic iteration matrix or IDA's difference quotients.
+fn ida_robertson(analytic: bool) -> SimResult {
+    let mut m = RobertsonDae { analytic };
+    Solver::Ida.simulate_dae(
         &mut m,
         0.0,
         &[1.0, 0.0, 0.0],
         &[-K1, K1, 0.0],
         &options(),
         None,
-    );
+    )
+}
+
+#[test]
+fn ida_robertson_dae_dq_jacobian() {
+    let r = ida_robertson(false);
     check(&r, "IDA (DQ)");
     assert!(!r.stats.analytic_jacobian);
     assert!(r.stats.rhs_evals_jacobian > 0);
@@ -223,15 +229,7 @@ fn ida_robertson_dae_dq_jacobian() {
 
 #[test]
 fn ida_robertson_dae_analytic_jacobian() {
-    let mut m = RobertsonDae { analytic: true };
-    let r = Solver::Ida.simulate_dae(
-        &mut m,
-        0.0,
-        &[1.0, 0.0, 0.0],
-        &[-K1, K1, 0.0],
-        &options(),
-        None,
-    );
+    let r = ida_robertson(true);
     check(&r, "IDA (analytic)");
     assert!(r.stats.analytic_jacobian);
     assert_eq!(r.stats.rhs_evals_jacobian, 0);
