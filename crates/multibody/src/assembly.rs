@@ -42,6 +42,48 @@ type Pattern = (Vec<Vec<usize>>, Vec<Vec<usize>>);
 /// Borrowed [`Pattern`].
 type PatternRef<'a> = (&'a [Vec<usize>], &'a [Vec<usize>]);
 
+/// The function a difference quotient differentiates.
+#[derive(Clone, Copy)]
+enum Differentiated<'a> {
+    /// The ODE right-hand side `f(t, x)`.
+    Rhs,
+    /// The DAE residual `F(t, y, y')` at this fixed `y'`.
+    Residual(&'a [f64]),
+}
+
+/// Greedy colouring of the columns of a square pattern (`pattern[j]`: rows column `j`
+/// touches, `rows` rows in all): each column joins the first group whose rows it does not
+/// touch; with `drop_empty`, columns that touch no row are in no group.
+fn colour_columns(pattern: &[Vec<usize>], rows: usize, drop_empty: bool) -> Vec<Vec<usize>> {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut rows_of_group: Vec<Vec<bool>> = Vec::new();
+    for (j, rows_j) in pattern.iter().enumerate() {
+        if drop_empty && rows_j.is_empty() {
+            continue;
+        }
+        let mut placed = false;
+        for (g, taken) in groups.iter_mut().zip(rows_of_group.iter_mut()) {
+            if rows_j.iter().all(|&i| !taken[i]) {
+                g.push(j);
+                for &i in rows_j {
+                    taken[i] = true;
+                }
+                placed = true;
+                break;
+            }
+        }
+        if !placed {
+            let mut taken = vec![false; rows];
+            for &i in rows_j {
+                taken[i] = true;
+            }
+            groups.push(vec![j]);
+            rows_of_group.push(taken);
+        }
+    }
+    groups
+}
+
 /// Hybrid-mode groups: mode label, analytic-element mask, groups, rows of each column.
 type HybridGroups = (String, Vec<bool>, Vec<Vec<usize>>, Vec<Vec<usize>>);
 
@@ -209,18 +251,69 @@ impl MbsSystem {
         self.f(t, x, dx)
     }
 
-    fn increment(&self, j: usize, xj: f64) -> f64 {
-        let typ = xj.abs().max(self.scales[j]).max(1e-12);
+    /// Forward-difference increment for unknown `j` (ODE state, or DAE unknown `y = [x, z]`)
+    /// at value `vj`: `sqrt(eps) max(|v_j|, typical_j)` ([`MbsSystem::dae_scale`]), rounded to
+    /// be exactly representable.
+    fn increment(&self, j: usize, vj: f64) -> f64 {
+        let typ = vj.abs().max(self.dae_scale(j)).max(1e-12);
         let h = f64::EPSILON.sqrt() * typ;
         // make the increment exactly representable
-        (xj + h) - xj
+        (vj + h) - vj
     }
 
-    /// Rows (at or beyond `first_row`) each column's perturbation changes, sampled at `x` and
-    /// at a shifted state, and a greedy colouring of the columns into groups with disjoint
-    /// rows; with `drop_empty`, columns that touch no row are in no group.
+    /// `which` at `(t, v)` into `out`.
+    fn eval_at(
+        &mut self,
+        which: Differentiated<'_>,
+        t: f64,
+        v: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
+        match which {
+            Differentiated::Rhs => self.f(t, v, out),
+            Differentiated::Residual(yp) => self.residual(t, v, yp, out),
+        }
+    }
+
+    /// `which` at `(t, v)` as a function of `v` alone (the right-hand side started cold, see
+    /// [`MbsSystem::f_cold`]; the residual takes its algebraic unknowns from `v`), for the
+    /// sparsity probe's exact comparisons.
+    fn eval_cold(
+        &mut self,
+        which: Differentiated<'_>,
+        t: f64,
+        v: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
+        match which {
+            Differentiated::Rhs => self.f_cold(t, v, out),
+            Differentiated::Residual(yp) => self.residual(t, v, yp, out),
+        }
+    }
+
+    /// Size of the probe's shift of unknown `j` (value `vj`) for its second sample: the
+    /// state's typical magnitude; for the DAE residual at least `1e-3 |y_j|`.
+    fn probe_shift_scale(&self, which: Differentiated<'_>, j: usize, vj: f64) -> f64 {
+        match which {
+            Differentiated::Rhs => self.scales[j],
+            Differentiated::Residual(_) => self.dae_scale(j).max(1e-3 * vj.abs()),
+        }
+    }
+
+    /// The column groups of `which` (the ODE's or the DAE's slot).
+    fn group_slot(&mut self, which: Differentiated<'_>) -> &mut Option<ColumnGroups> {
+        match which {
+            Differentiated::Rhs => &mut self.groups,
+            Differentiated::Residual(_) => &mut self.dae_groups,
+        }
+    }
+
+    /// Rows (at or beyond `first_row`) of `which` each column's perturbation changes, sampled
+    /// at `x` and at a shifted state, and a greedy colouring of the columns into groups with
+    /// disjoint rows; with `drop_empty`, columns that touch no row are in no group.
     fn probe_pattern(
         &mut self,
+        which: Differentiated<'_>,
         t: f64,
         x: &[f64],
         first_row: usize,
@@ -234,15 +327,16 @@ impl MbsSystem {
         for pass in 0..2 {
             if pass == 1 {
                 for (j, v) in xs.iter_mut().enumerate() {
-                    *v = x[j] + 0.37 * self.scales[j] * (((j * 7919) % 13) as f64 / 13.0 - 0.5);
+                    let typ = self.probe_shift_scale(which, j, x[j]);
+                    *v = x[j] + 0.37 * typ * (((j * 7919) % 13) as f64 / 13.0 - 0.5);
                 }
             }
-            self.f_cold(t, &xs, &mut f0)?;
+            self.eval_cold(which, t, &xs, &mut f0)?;
             for j in 0..n {
                 let h = self.increment(j, xs[j]);
                 let keep = xs[j];
                 xs[j] = keep + h;
-                self.f_cold(t, &xs, &mut f1)?;
+                self.eval_cold(which, t, &xs, &mut f1)?;
                 xs[j] = keep;
                 for i in first_row..n {
                     if f1[i] != f0[i] && !pattern[j].contains(&i) {
@@ -251,33 +345,7 @@ impl MbsSystem {
                 }
             }
         }
-        // greedy colouring: columns with disjoint row sets share a group
-        let mut groups: Vec<Vec<usize>> = Vec::new();
-        let mut rows_of_group: Vec<Vec<bool>> = Vec::new();
-        for (j, rows_j) in pattern.iter().enumerate() {
-            if drop_empty && rows_j.is_empty() {
-                continue;
-            }
-            let mut placed = false;
-            for (g, rows) in groups.iter_mut().zip(rows_of_group.iter_mut()) {
-                if rows_j.iter().all(|&i| !rows[i]) {
-                    g.push(j);
-                    for &i in rows_j {
-                        rows[i] = true;
-                    }
-                    placed = true;
-                    break;
-                }
-            }
-            if !placed {
-                let mut rows = vec![false; n];
-                for &i in rows_j {
-                    rows[i] = true;
-                }
-                groups.push(vec![j]);
-                rows_of_group.push(rows);
-            }
-        }
+        let groups = colour_columns(&pattern, n, drop_empty);
         Ok((groups, pattern))
     }
 
@@ -294,27 +362,42 @@ impl MbsSystem {
     ) -> Result<(), EvalError> {
         self.jac_evals += 1;
         if self.jac_mode == JacobianMode::Grouped {
-            let label = self.model.mode_label();
-            let fresh = matches!(&self.groups, Some((l, _, _)) if *l == label);
-            if !fresh {
-                let (g, p) = self.probe_pattern(t, x, 0, false)?;
-                self.groups = Some((label, g, p));
-            }
-            let Some((label, groups, pattern)) = self.groups.take() else {
-                unreachable!("groups were just probed");
-            };
-            let r = self.fd_columns(t, x, fx, Some((&groups, &pattern)), jac);
-            self.groups = Some((label, groups, pattern));
-            r
+            self.fd_grouped(Differentiated::Rhs, t, x, fx, jac)
         } else {
-            self.fd_columns(t, x, fx, None, jac)
+            self.fd_columns(Differentiated::Rhs, t, x, fx, None, jac)
         }
     }
 
-    /// Difference quotients of the columns in `grouped` (groups and the rows of each column;
-    /// other entries of those columns are set to zero) or of every column (`None`).
+    /// [`MbsSystem::fd_columns`] grouped by the pattern of `which`, probed again when the
+    /// discrete mode changed since the last probe.
+    fn fd_grouped(
+        &mut self,
+        which: Differentiated<'_>,
+        t: f64,
+        x: &[f64],
+        fx: &[f64],
+        jac: MatMut<'_, f64>,
+    ) -> Result<(), EvalError> {
+        let label = self.model.mode_label();
+        let fresh = matches!(self.group_slot(which), Some((l, _, _)) if *l == label);
+        if !fresh {
+            let (g, p) = self.probe_pattern(which, t, x, 0, false)?;
+            *self.group_slot(which) = Some((label, g, p));
+        }
+        let Some((label, groups, pattern)) = self.group_slot(which).take() else {
+            unreachable!("groups were just probed");
+        };
+        let r = self.fd_columns(which, t, x, fx, Some((&groups, &pattern)), jac);
+        *self.group_slot(which) = Some((label, groups, pattern));
+        r
+    }
+
+    /// Difference quotients of `which` (value `fx` at `(t, x)`) of the columns in `grouped`
+    /// (groups and the rows of each column; other entries of those columns are set to zero)
+    /// or of every column (`None`).
     fn fd_columns(
         &mut self,
+        which: Differentiated<'_>,
         t: f64,
         x: &[f64],
         fx: &[f64],
@@ -322,10 +405,18 @@ impl MbsSystem {
         mut jac: MatMut<'_, f64>,
     ) -> Result<(), EvalError> {
         let n = x.len();
-        let mut fp = std::mem::take(&mut self.fp);
-        let mut xp = std::mem::take(&mut self.xp);
+        let (mut xp, mut fp) = match which {
+            Differentiated::Rhs => (std::mem::take(&mut self.xp), std::mem::take(&mut self.fp)),
+            Differentiated::Residual(_) => {
+                let mut r = std::mem::take(&mut self.dae_r);
+                r.clear();
+                r.resize(n, 0.0);
+                (std::mem::take(&mut self.dae_y), r)
+            }
+        };
         let mut hs = std::mem::take(&mut self.hs);
-        xp.copy_from_slice(x);
+        xp.clear();
+        xp.extend_from_slice(x);
         let mut r = Ok(());
         match grouped {
             Some((groups, pattern)) => {
@@ -336,7 +427,7 @@ impl MbsSystem {
                         xp[j] = x[j] + h;
                         hs.push(h);
                     }
-                    r = self.f(t, &xp, &mut fp);
+                    r = self.eval_at(which, t, &xp, &mut fp);
                     for (k, &j) in g.iter().enumerate() {
                         xp[j] = x[j];
                         for i in 0..n {
@@ -355,7 +446,7 @@ impl MbsSystem {
                 for j in 0..n {
                     let h = self.increment(j, x[j]);
                     xp[j] = x[j] + h;
-                    r = self.f(t, &xp, &mut fp);
+                    r = self.eval_at(which, t, &xp, &mut fp);
                     xp[j] = x[j];
                     if r.is_err() {
                         break;
@@ -366,8 +457,16 @@ impl MbsSystem {
                 }
             }
         }
-        self.fp = fp;
-        self.xp = xp;
+        match which {
+            Differentiated::Rhs => {
+                self.fp = fp;
+                self.xp = xp;
+            }
+            Differentiated::Residual(_) => {
+                self.dae_y = xp;
+                self.dae_r = fp;
+            }
+        }
         self.hs = hs;
         r
     }
@@ -440,7 +539,7 @@ impl MbsSystem {
         let label = self.model.mode_label();
         let fresh = matches!(&self.hybrid_groups, Some((l, m, _, _)) if *l == label && m == used);
         if !fresh {
-            let (g, p) = self.probe_pattern(t, x, nq, true)?;
+            let (g, p) = self.probe_pattern(Differentiated::Rhs, t, x, nq, true)?;
             self.hybrid_groups = Some((label, used.to_vec(), g, p));
         }
         let Some((label, mask, groups, pattern)) = self.hybrid_groups.take() else {
@@ -459,9 +558,10 @@ impl MbsSystem {
         } else {
             let mut f0 = std::mem::take(&mut self.fx);
             f0.resize(n, 0.0);
-            let r = self
-                .f(t, x, &mut f0)
-                .and_then(|_| self.fd_columns(t, x, &f0, Some((&groups, &pattern)), jac.as_mut()));
+            let r = self.f(t, x, &mut f0).and_then(|_| {
+                let grouped = Some((&groups[..], &pattern[..]));
+                self.fd_columns(Differentiated::Rhs, t, x, &f0, grouped, jac.as_mut())
+            });
             self.fx = f0;
             r
         };
@@ -510,67 +610,6 @@ impl MbsSystem {
         }
     }
 
-    /// Forward-difference increment for DAE unknown `j` at value `yj` (as
-    /// [`MbsSystem::fd_jacobian`]'s: `sqrt(eps) max(|y_j|, typical_j)`, exactly representable).
-    fn dae_increment(&self, j: usize, yj: f64) -> f64 {
-        let typ = yj.abs().max(self.dae_scale(j)).max(1e-12);
-        let h = f64::EPSILON.sqrt() * typ;
-        (yj + h) - yj
-    }
-
-    /// Rows of the DAE residual each unknown's perturbation changes (sampled at `y` and at a
-    /// shifted state, like [`MbsSystem::probe_pattern`]), and a greedy colouring of the columns
-    /// into groups with disjoint rows. The `y'` part is left out: in semi-explicit form it only
-    /// adds to the diagonal of the differential rows.
-    fn dae_probe(&mut self, t: f64, y: &[f64], yp: &[f64]) -> Result<Pattern, EvalError> {
-        let m = y.len();
-        let mut pattern: Vec<Vec<usize>> = vec![Vec::new(); m];
-        let mut r0 = vec![0.0; m];
-        let mut r1 = vec![0.0; m];
-        let mut ys = y.to_vec();
-        for pass in 0..2 {
-            if pass == 1 {
-                for (j, v) in ys.iter_mut().enumerate() {
-                    let typ = self.dae_scale(j).max(1e-3 * y[j].abs());
-                    *v = y[j] + 0.37 * typ * (((j * 7919) % 13) as f64 / 13.0 - 0.5);
-                }
-            }
-            self.residual(t, &ys, yp, &mut r0)?;
-            for j in 0..m {
-                let h = self.dae_increment(j, ys[j]);
-                let keep = ys[j];
-                ys[j] = keep + h;
-                self.residual(t, &ys, yp, &mut r1)?;
-                ys[j] = keep;
-                for i in 0..m {
-                    if r1[i] != r0[i] && !pattern[j].contains(&i) {
-                        pattern[j].push(i);
-                    }
-                }
-            }
-        }
-        let mut groups: Vec<Vec<usize>> = Vec::new();
-        let mut rows_of_group: Vec<Vec<bool>> = Vec::new();
-        for (j, rows_j) in pattern.iter().enumerate() {
-            let slot = rows_of_group
-                .iter()
-                .position(|rows| rows_j.iter().all(|&i| !rows[i]));
-            let g = match slot {
-                Some(g) => g,
-                None => {
-                    groups.push(Vec::new());
-                    rows_of_group.push(vec![false; m]);
-                    groups.len() - 1
-                }
-            };
-            groups[g].push(j);
-            for &i in rows_j {
-                rows_of_group[g][i] = true;
-            }
-        }
-        Ok((groups, pattern))
-    }
-
     /// Iteration matrix `dF/dy + cj dF/dy'` of the semi-explicit DAE residual
     /// `F = [x' - f(t, x, z); g(t, x, z)]` at `(t, y, yp)` with `res = F(t, y, yp)`.
     ///
@@ -594,74 +633,15 @@ impl MbsSystem {
         mut jac: MatMut<'_, f64>,
     ) -> Result<(), EvalError> {
         self.jac_evals += 1;
-        let m = y.len();
         let n = self.model.ode_len();
-        let grouped = self.dae_grouping;
-        let groups = if grouped {
-            let label = self.model.mode_label();
-            let fresh = matches!(&self.dae_groups, Some((l, _, _)) if *l == label);
-            if !fresh {
-                let (g, p) = self.dae_probe(t, y, yp)?;
-                self.dae_groups = Some((label, g, p));
-            }
-            self.dae_groups.take()
+        // the probe leaves the `y'` part out: in semi-explicit form it only adds to the
+        // diagonal of the differential rows
+        let which = Differentiated::Residual(yp);
+        if self.dae_grouping {
+            self.fd_grouped(which, t, y, res, jac.as_mut())?;
         } else {
-            None
-        };
-        let mut yv = std::mem::take(&mut self.dae_y);
-        let mut rv = std::mem::take(&mut self.dae_r);
-        let mut hs = std::mem::take(&mut self.hs);
-        yv.clear();
-        yv.extend_from_slice(y);
-        rv.clear();
-        rv.resize(m, 0.0);
-        let mut r = Ok(());
-        match &groups {
-            Some((_, groups, pattern)) => {
-                for g in groups {
-                    hs.clear();
-                    for &j in g {
-                        let h = self.dae_increment(j, y[j]);
-                        yv[j] = y[j] + h;
-                        hs.push(h);
-                    }
-                    r = self.residual(t, &yv, yp, &mut rv);
-                    for (k, &j) in g.iter().enumerate() {
-                        yv[j] = y[j];
-                        for i in 0..m {
-                            jac[(i, j)] = 0.0;
-                        }
-                        for &i in &pattern[j] {
-                            jac[(i, j)] = (rv[i] - res[i]) / hs[k];
-                        }
-                    }
-                    if r.is_err() {
-                        break;
-                    }
-                }
-            }
-            None => {
-                for j in 0..m {
-                    let h = self.dae_increment(j, y[j]);
-                    yv[j] = y[j] + h;
-                    r = self.residual(t, &yv, yp, &mut rv);
-                    yv[j] = y[j];
-                    if r.is_err() {
-                        break;
-                    }
-                    for i in 0..m {
-                        jac[(i, j)] = (rv[i] - res[i]) / h;
-                    }
-                }
-            }
+            self.fd_columns(which, t, y, res, None, jac.as_mut())?;
         }
-        if grouped {
-            self.dae_groups = groups;
-        }
-        self.dae_y = yv;
-        self.dae_r = rv;
-        self.hs = hs;
-        r?;
         for i in 0..n {
             jac[(i, i)] += cj;
         }

@@ -411,6 +411,29 @@ fn jacobian(
     Ok(jac)
 }
 
+/// Newton's failure after `iterations` iterations at the reduced residual `r` (max norm
+/// `residual`), naming the unknown whose equation is worst.
+fn no_convergence(
+    sys: &MbsSystem,
+    l: &Layout,
+    r: &[f64],
+    parameter: f64,
+    iterations: usize,
+    residual: f64,
+) -> EquilibriumError {
+    let worst = (0..r.len())
+        .max_by(|a, b| r[*a].abs().total_cmp(&r[*b].abs()))
+        .map(|k| l.names[l.idx[k]].clone())
+        .unwrap_or_default();
+    EquilibriumError::NoConvergence {
+        parameter,
+        modes: sys.mode_label(),
+        iterations,
+        residual,
+        worst,
+    }
+}
+
 /// Newton's method in the current modes; returns (iterations, residual norm).
 fn newton(
     sys: &mut MbsSystem,
@@ -438,17 +461,7 @@ fn newton(
             return Ok((iters, norm));
         }
         if iters >= opts.max_iterations {
-            let worst = (0..m)
-                .max_by(|a, b| r[*a].abs().total_cmp(&r[*b].abs()))
-                .map(|k| l.names[l.idx[k]].clone())
-                .unwrap_or_default();
-            return Err(EquilibriumError::NoConvergence {
-                parameter,
-                modes: sys.mode_label(),
-                iterations: iters,
-                residual: norm,
-                worst,
-            });
+            return Err(no_convergence(sys, &l, &r, parameter, iters, norm));
         }
         iters += 1;
         let mut jac = jacobian(sys, &l, t, x, &r).map_err(eval)?;
@@ -534,17 +547,7 @@ fn newton(
                 *comoving_out = cm;
                 return Ok((iters, norm));
             }
-            let worst = (0..m)
-                .max_by(|a, b| r[*a].abs().total_cmp(&r[*b].abs()))
-                .map(|k| l.names[l.idx[k]].clone())
-                .unwrap_or_default();
-            return Err(EquilibriumError::NoConvergence {
-                parameter,
-                modes: sys.mode_label(),
-                iterations: iters,
-                residual: norm,
-                worst,
-            });
+            return Err(no_convergence(sys, &l, &r, parameter, iters, norm));
         }
         x.copy_from_slice(&xt);
         r.copy_from_slice(&rt);
