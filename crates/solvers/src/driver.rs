@@ -12,8 +12,10 @@
 //! when its look-ahead value `g(t + tau, x + tau x')` is negative; `Rising` when positive;
 //! guards with direction `Both` only fire on crossings, never in the event iteration.
 //!
-//! At a stop time from [`HybridModel::stop_times`] the driver does not call `transition` unless
-//! a guard demands a change; it always re-initialises the solver there.
+//! At a stop time from [`HybridModel::stop_times`] the driver first calls `transition` with no
+//! fired guard if the model has jump conditions there (`jumps_at_stop_times`, e.g. velocities
+//! relative to a frame whose angular velocity jumps), then calls it with guards only if a guard demands a change; it always
+//! re-initialises the solver there.
 
 use std::collections::VecDeque;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -609,18 +611,54 @@ impl<'p> Run<'p> {
     }
 
     fn at_stop<E: Engine>(&mut self, eng: &mut E) -> Result<(), Failure> {
+        let jumped = self.jump_conditions(eng)?;
         let fired = self.demanding(eng)?;
         let restarted = if fired.is_empty() {
             false
         } else {
             self.handle_event(eng, fired, EventKind::StopTime)?
         };
-        if !restarted {
+        if jumped && !restarted {
+            // the state changed: CVODE and RK4 restart from it; IDA recomputes y' (CalcIC)
+            let target = self.clock.next().min(self.opts.t_end);
+            eng.restart(target)?;
+            self.reinits += 1;
+        } else if !restarted {
             let target = self.clock.next().min(self.opts.t_end);
             eng.restart(target)?;
             self.reinits += 1;
         }
         self.refresh_next_stop(eng)
+    }
+
+    /// The model's jump conditions at a stop time: `transition` with no fired guard. A state
+    /// change is recorded as a `StopTime` event without guards. Returns whether the state or
+    /// mode changed.
+    fn jump_conditions<E: Engine>(&mut self, eng: &mut E) -> Result<bool, Failure> {
+        if !eng.hybrid().jumps_at_stop_times() {
+            return Ok(false);
+        }
+        let t = eng.t();
+        let mode_before = mode_label(eng);
+        let state_before = eng.y().to_vec();
+        let tr = eng.transition(&[])?;
+        if !(tr.mode_changed || tr.state_changed) {
+            return Ok(false);
+        }
+        self.result.events.push(EventRecord {
+            t,
+            kind: EventKind::StopTime,
+            guards: Vec::new(),
+            mode_before,
+            mode_after: mode_label(eng),
+            note: tr.note,
+            mode_changed: tr.mode_changed,
+            state_changed: tr.state_changed,
+            iteration: 0,
+            state_before,
+            state_after: eng.y().to_vec(),
+        });
+        Ok(true)
     }
 
     fn note_chatter(&mut self, t: f64, names: Vec<String>) -> Result<(), Failure> {

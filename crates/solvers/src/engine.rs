@@ -251,6 +251,9 @@ impl HybridModel for OdeAsDae<'_> {
     fn stop_times(&self, t0: f64, t1: f64) -> Vec<f64> {
         self.inner.stop_times(t0, t1)
     }
+    fn jumps_at_stop_times(&self) -> bool {
+        self.inner.jumps_at_stop_times()
+    }
 }
 
 /// Bookkeeping shared by the C callbacks of one solver: counters and deferred failures.
@@ -529,5 +532,8 @@ impl<M: HybridModel + ?Sized> HybridModel for Forward<'_, M> {
     }
     fn stop_times(&self, t0: f64, t1: f64) -> Vec<f64> {
         self.0.stop_times(t0, t1)
+    }
+    fn jumps_at_stop_times(&self) -> bool {
+        self.0.jumps_at_stop_times()
     }
 }

@@ -172,12 +172,21 @@ pub trait HybridModel {
     /// Apply the transition for the switching functions in `fired` (indices into the
     /// current mode's list), at time `t`, possibly resetting or projecting the state.
     ///
-    /// Driver contract (see the crate docs): `fired` is never empty. After a transition that
-    /// changed the mode or the state, the driver re-initialises the solver (IDA: with a
-    /// consistent-IC computation) and evaluates the new mode's guards at the same instant; any
-    /// guard that "demands a change" (judged at the look-ahead point `t + tau`, see
-    /// `Options::guard_lookahead`) triggers a further, chained call. A transition that reports
-    /// neither change ends the event iteration.
+    /// Driver contract (see the crate docs): after a transition that changed the mode or the
+    /// state, the driver re-initialises the solver (IDA: with a consistent-IC computation) and
+    /// evaluates the new mode's guards at the same instant; any guard that "demands a change"
+    /// (judged at the look-ahead point `t + tau`, see `Options::guard_lookahead`) triggers a
+    /// further, chained call. A transition that reports neither change ends the event
+    /// iteration.
+    ///
+    /// **Empty `fired`: jump conditions at a stop time.** For a model whose
+    /// [`HybridModel::jumps_at_stop_times`] is `true`, at every time from
+    /// [`HybridModel::stop_times`] the driver first calls `transition` with an empty `fired`
+    /// list, before any guard is examined (otherwise `fired` is never empty). The model applies there the jump conditions of its
+    /// known discontinuity, if it has any (e.g. velocities measured relative to a moving frame
+    /// whose angular velocity jumps at a track kink), and reports `state_changed`; the
+    /// default, like most models, changes nothing. The driver records a state change as an
+    /// event of kind `StopTime` with no guards.
     fn transition(
         &mut self,
         _t: f64,
@@ -197,11 +206,18 @@ pub trait HybridModel {
         0
     }
     /// Times in `(t0, t1]` at which the model has known discontinuities (e.g. track section
-    /// ends). The driver integrates exactly to each, re-initialises the solver there, and calls
-    /// [`HybridModel::transition`] only if a guard demands a change just after it (a guard that
+    /// ends). The driver integrates exactly to each, calls [`HybridModel::transition`] with an
+    /// empty `fired` list if the model has jump conditions
+    /// ([`HybridModel::jumps_at_stop_times`]), re-initialises the solver there, and calls
+    /// `transition` with guards only if a guard demands a change just after it (a guard that
     /// is already violated *at* the stop time is reported as an ordinary state event there).
     /// Queried at the start and after every event or stop.
     fn stop_times(&self, _t0: f64, _t1: f64) -> Vec<f64> {
         Vec::new()
+    }
+    /// Whether the model has jump conditions at its stop times, i.e. wants
+    /// [`HybridModel::transition`] called with an empty `fired` list there. Default `false`.
+    fn jumps_at_stop_times(&self) -> bool {
+        false
     }
 }
