@@ -1,49 +1,28 @@
 //! Core checks against physics stated independently of the code.
 
-use dycurv_multibody::elements::{
-    CombinationTerm, CoulombDef, ElementDef, LinearCombinationDef, SpringDamperDef,
-};
+use dycurv_multibody::elements::{CombinationTerm, CoulombDef, ElementDef, LinearCombinationDef};
 use dycurv_multibody::linear::linearise;
 use dycurv_multibody::{
-    BodyDef, CircularPath, CouplingDef, CouplingTerm, Dir, EvalOut, JacobianMode, MarkerDef,
-    MbsSystem, ModelBuilder, ModelError, Path, SpeedProfile, StraightPath,
+    CircularPath, CouplingDef, CouplingTerm, Dir, EvalOut, JacobianMode, MbsSystem, ModelBuilder,
+    ModelError, Path, SpeedProfile, StraightPath,
 };
 use std::sync::Arc;
 
-fn body(name: &str, mass: f64, dofs: &[Dir]) -> BodyDef {
-    BodyDef {
-        name: name.into(),
-        mass,
-        inertia: [10.0, 10.0, 10.0],
-        station: 0.0,
-        height: 0.0,
-        dofs: dofs.to_vec(),
-        spin: false,
-        couplings: vec![],
-    }
-}
-
-fn marker(b: &str, pos: [f64; 3]) -> MarkerDef {
-    MarkerDef {
-        body: b.into(),
-        pos,
-    }
-}
+mod common;
+use common::{body, marker, spring_damper, Spiral};
 
 /// A body on a lateral spring-damper to a fixed "ground" body.
 fn oscillator(m: f64, k: f64, c: f64) -> MbsSystem {
     let mut b = ModelBuilder::new(Arc::new(StraightPath), SpeedProfile::Constant(0.0), 0.0);
     b.add_body(body("ground", 1.0, &[]));
     b.add_body(body("mass", m, &[Dir::Y]));
-    let e = ElementDef::SpringDamper(SpringDamperDef {
-        name: "spring".into(),
-        from: marker("ground", [0.0; 3]),
-        to: marker("mass", [0.0; 3]),
-        k: [0.0, k, 0.0],
-        c: [0.0, c, 0.0],
-        preload: [0.0; 3],
-        d0: [0.0; 3],
-    });
+    let e = spring_damper(
+        "spring",
+        marker("ground", [0.0; 3]),
+        marker("mass", [0.0; 3]),
+        [0.0, k, 0.0],
+        [0.0, c, 0.0],
+    );
     let el = e.build(&b).unwrap();
     b.add_force(el);
     MbsSystem::new(b.build().unwrap(), JacobianMode::Dense)
@@ -121,15 +100,13 @@ fn two_mass_chain_frequencies() {
     b.add_body(body("m1", m, &[Dir::Y]));
     b.add_body(body("m2", m, &[Dir::Y]));
     for (n, a, c) in [("s1", "ground", "m1"), ("s2", "m1", "m2")] {
-        let e = ElementDef::SpringDamper(SpringDamperDef {
-            name: n.into(),
-            from: marker(a, [0.0; 3]),
-            to: marker(c, [0.0; 3]),
-            k: [0.0, k, 0.0],
-            c: [0.0; 3],
-            preload: [0.0; 3],
-            d0: [0.0; 3],
-        })
+        let e = spring_damper(
+            n,
+            marker(a, [0.0; 3]),
+            marker(c, [0.0; 3]),
+            [0.0, k, 0.0],
+            [0.0; 3],
+        )
         .build(&b)
         .unwrap();
         b.add_force(e);
@@ -203,41 +180,12 @@ fn balance_speed_on_banked_path_cancels_lateral_load() {
     assert!(d2[2] > 0.0);
 }
 
-/// Curvature ramping linearly from 0 to k1 over length l (a clothoid), closed form.
-struct Ramp {
-    k1: f64,
-    l: f64,
-}
-
-impl Path for Ramp {
-    fn heading(&self, s: f64) -> f64 {
-        0.5 * self.k1 / self.l * s * s
-    }
-    fn heading_integral(&self, s: f64) -> f64 {
-        self.k1 / (6.0 * self.l) * s * s * s
-    }
-    fn curvature(&self, s: f64) -> f64 {
-        self.k1 * s / self.l
-    }
-    fn curvature_ds(&self, _s: f64) -> f64 {
-        self.k1 / self.l
-    }
-    fn bank(&self, _s: f64) -> f64 {
-        0.0
-    }
-    fn bank_ds(&self, _s: f64) -> f64 {
-        0.0
-    }
-    fn bank_ds2(&self, _s: f64) -> f64 {
-        0.0
-    }
-}
-
 #[test]
 fn relative_heading_on_spiral_is_integral_of_curvature() {
-    let p = Ramp {
+    let p = Spiral {
         k1: 1.0 / 175.0,
         l: 45.0,
+        bank_slope: 0.0,
     };
     let (s0, s1) = (5.0, 29.0);
     // trapezoidal quadrature of kappa, fine grid
@@ -252,9 +200,10 @@ fn relative_heading_on_spiral_is_integral_of_curvature() {
     assert!((dth - integral).abs() < 1e-12);
     // and a yaw coupling between two bodies at these stations carries exactly that heading
     let mut b = ModelBuilder::new(
-        Arc::new(Ramp {
+        Arc::new(Spiral {
             k1: 1.0 / 175.0,
             l: 45.0,
+            bank_slope: 0.0,
         }),
         SpeedProfile::Constant(10.0),
         s0,
@@ -371,15 +320,13 @@ fn truck_stiffness_matrix_matches_hand_derivation() {
     }
     for (n, st) in [("ws1", b_), ("ws2", -b_)] {
         for side in [1.0, -1.0] {
-            let e = ElementDef::SpringDamper(SpringDamperDef {
-                name: format!("{n}.primary.{side}"),
-                from: marker("frame", [st, side * dp, 0.0]),
-                to: marker(n, [0.0, side * dp, 0.0]),
-                k: [kpx, kpy, 0.0],
-                c: [0.0; 3],
-                preload: [0.0; 3],
-                d0: [0.0; 3],
-            })
+            let e = spring_damper(
+                &format!("{n}.primary.{side}"),
+                marker("frame", [st, side * dp, 0.0]),
+                marker(n, [0.0, side * dp, 0.0]),
+                [kpx, kpy, 0.0],
+                [0.0; 3],
+            )
             .build(&b)
             .unwrap();
             b.add_force(e);
@@ -474,15 +421,13 @@ fn interaxle_shear_is_zero_for_radial_wheelsets_in_a_curve() {
 fn bad_model_data_gives_named_errors() {
     let mut b = ModelBuilder::new(Arc::new(StraightPath), SpeedProfile::Constant(0.0), 0.0);
     b.add_body(body("ground", 1.0, &[]));
-    let e = ElementDef::SpringDamper(SpringDamperDef {
-        name: "s".into(),
-        from: marker("ground", [0.0; 3]),
-        to: marker("nobody", [0.0; 3]),
-        k: [1.0; 3],
-        c: [0.0; 3],
-        preload: [0.0; 3],
-        d0: [0.0; 3],
-    });
+    let e = spring_damper(
+        "s",
+        marker("ground", [0.0; 3]),
+        marker("nobody", [0.0; 3]),
+        [1.0; 3],
+        [0.0; 3],
+    );
     match e.build(&b) {
         Err(ModelError::UnknownBody { item, body }) => {
             assert_eq!((item.as_str(), body.as_str()), ("s", "nobody"))

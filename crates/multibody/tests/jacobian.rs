@@ -3,35 +3,18 @@
 
 use dycurv_multibody::elements::{
     BushingDef, CombinationTerm, CoulombDef, ElementDef, LinearCombinationDef, RotationalDef,
-    SpringDamperDef, TableSpringDef,
+    TableSpringDef,
 };
 use dycurv_multibody::{
-    BodyDef, CouplingDef, CouplingTerm, Dir, JacobianMode, MarkerDef, MbsSystem, ModelBuilder,
-    Path, SpeedProfile, StraightPath,
+    CouplingDef, CouplingTerm, Dir, JacobianMode, MbsSystem, ModelBuilder, Path, SpeedProfile,
+    StraightPath,
 };
 use dycurv_solvers::OdeModel;
 use faer::Mat;
 use std::sync::Arc;
 
-fn body(name: &str, mass: f64, dofs: &[Dir]) -> BodyDef {
-    BodyDef {
-        name: name.into(),
-        mass,
-        inertia: [10.0, 10.0, 10.0],
-        station: 0.0,
-        height: 0.0,
-        dofs: dofs.to_vec(),
-        spin: false,
-        couplings: vec![],
-    }
-}
-
-fn marker(b: &str, pos: [f64; 3]) -> MarkerDef {
-    MarkerDef {
-        body: b.into(),
-        pos,
-    }
-}
+mod common;
+use common::{body, marker, spring_damper, Spiral};
 
 /// Jacobian in the system's own mode at `(t, x)`.
 fn jac(sys: &mut MbsSystem, t: f64, x: &[f64]) -> Mat<f64> {
@@ -65,15 +48,13 @@ fn truck(path: Arc<dyn Path>, speed: f64) -> ModelBuilder {
     }
     for (n, st) in [("ws1", B), ("ws2", -B)] {
         for side in [1.0, -1.0] {
-            let e = ElementDef::SpringDamper(SpringDamperDef {
-                name: format!("{n}.primary.{side}"),
-                from: marker("frame", [st, side * DP, 0.0]),
-                to: marker(n, [0.0, side * DP, 0.0]),
-                k: [KPX, KPY, 0.0],
-                c: [CPX, CPY, 0.0],
-                preload: [0.0; 3],
-                d0: [0.0; 3],
-            })
+            let e = spring_damper(
+                &format!("{n}.primary.{side}"),
+                marker("frame", [st, side * DP, 0.0]),
+                marker(n, [0.0, side * DP, 0.0]),
+                [KPX, KPY, 0.0],
+                [CPX, CPY, 0.0],
+            )
             .build(&b)
             .unwrap();
             b.add_force(e);
@@ -131,39 +112,6 @@ fn hybrid_jacobian_of_linear_truck_is_the_hand_system_matrix() {
             assert_eq!(j[(i, c)], 0.0);
             assert_eq!(j[(i, nq + c)], if i == c { 1.0 } else { 0.0 });
         }
-    }
-}
-
-/// Curvature ramping linearly from 0 to `k1` over length `l` (a clothoid) and a bank ramp: the
-/// stations of the truck's bodies turn and roll relative to each other while it runs, so
-/// velocities in another body's frame depend on positions.
-struct Spiral {
-    k1: f64,
-    l: f64,
-    bank_slope: f64,
-}
-
-impl Path for Spiral {
-    fn heading(&self, s: f64) -> f64 {
-        0.5 * self.k1 / self.l * s * s
-    }
-    fn heading_integral(&self, s: f64) -> f64 {
-        self.k1 / (6.0 * self.l) * s * s * s
-    }
-    fn curvature(&self, s: f64) -> f64 {
-        self.k1 * s / self.l
-    }
-    fn curvature_ds(&self, _s: f64) -> f64 {
-        self.k1 / self.l
-    }
-    fn bank(&self, s: f64) -> f64 {
-        self.bank_slope * s
-    }
-    fn bank_ds(&self, _s: f64) -> f64 {
-        self.bank_slope
-    }
-    fn bank_ds2(&self, _s: f64) -> f64 {
-        0.0
     }
 }
 
