@@ -808,6 +808,12 @@ impl HybridModel for MbsSystem {
             StateMut::Dae { y, .. } => self.model.transition(t, fired, &mut y[..n]),
         }
     }
+    /// Always: the path's kinks (see [`Path::rate_jump`](crate::Path::rate_jump)) are applied
+    /// as jumps of the relative velocities at the stop times (`Model::transition` with no
+    /// fired guard).
+    fn jumps_at_stop_times(&self) -> bool {
+        true
+    }
     fn stop_times(&self, t0: f64, t1: f64) -> Vec<f64> {
         let m = &self.model;
         let s0 = m.station(t0);

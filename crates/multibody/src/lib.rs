@@ -25,4 +25,4 @@ pub use element::{
 };
 pub use error::ModelError;
 pub use model::{EvalOut, Model, ModelBuilder, STANDARD_GRAVITY};
-pub use path::{CircularPath, Path, SpeedProfile, StraightPath};
+pub use path::{CircularPath, Path, RateJump, SpeedProfile, StraightPath};

@@ -952,6 +952,9 @@ impl Model {
         fired: &[usize],
         x: &mut [f64],
     ) -> Result<dycurv_solvers::Transition, EvalError> {
+        if fired.is_empty() {
+            return self.frame_rate_jumps(t, x);
+        }
         self.kinematics(t, x)?;
         let mut out = dycurv_solvers::Transition {
             mode_changed: false,
@@ -1014,6 +1017,93 @@ impl Model {
             out.note = Some(notes.join("; "));
         }
         self.rebuild_switch_map();
+        Ok(out)
+    }
+
+    /// Jump conditions where a body's station passes a kink of the path (the driver calls
+    /// [`Model::transition`] with no fired guard at every stop time).
+    ///
+    /// At a kink the frame's roll rate jumps by `dw_x = V dphi'` (and its yaw rate by
+    /// `dw_z = V dkappa`): the frame-induced loads of [`Model::evaluate`] would contain the
+    /// Dirac impulse `-m (dw x r)` that the path's piecewise-smooth second derivatives do not
+    /// carry. Integrated across the kink it changes each **free** coordinate's velocity so
+    /// that the body's absolute velocity stays continuous:
+    /// `dy' = +dw_x z`, `dz' = -dw_x (y - y_axis)`, `d roll' = -dw_x`, `d yaw' = -dw_z`
+    /// (`z` the body's height above the frame origin, `y_axis` the bank axis; the same lever
+    /// arms as the frame loads, whose neglected terms are neglected here too).
+    ///
+    /// Named approximation: a body with a direction prescribed by a constraint element (a
+    /// wheelset whose height and roll follow the rails) is carried by the frame: all its
+    /// relative velocities are kept, i.e. the constraint's impulsive reactions (normal loads,
+    /// and the creep and flange forces they allow) are assumed to give it the frame's jump in
+    /// every direction. Coupled directions follow their masters, whose couplings carry the
+    /// frame terms. Exact for force-free and spring-supported bodies (truck frames, carbody).
+    fn frame_rate_jumps(
+        &mut self,
+        t: f64,
+        x: &mut [f64],
+    ) -> Result<dycurv_solvers::Transition, EvalError> {
+        let mut out = dycurv_solvers::Transition {
+            mode_changed: false,
+            state_changed: false,
+            note: None,
+        };
+        let s = self.station(t);
+        let v = self.speed.speed(t);
+        let nq = self.nq;
+        let mut kinematics_done = false;
+        let mut notes = Vec::new();
+        for i in 0..self.bodies.len() {
+            let si = s + self.bodies[i].def.station;
+            let tol = 1e-9 * (1.0 + si.abs());
+            for bp in self.path.breakpoints(si - tol, si + tol) {
+                let jump = self.path.rate_jump(bp);
+                if jump.is_zero() {
+                    continue;
+                }
+                if !kinematics_done {
+                    self.kinematics(t, x)?;
+                    kinematics_done = true;
+                }
+                let (wx, wz) = (v * jump.bank_ds, v * jump.kappa);
+                let k = &self.kin[i];
+                let z_b = k.height + k.q[2];
+                let y_rel = k.q[1] - k.frame.bank_axis_y;
+                let b = &self.bodies[i];
+                if b.dirs
+                    .iter()
+                    .any(|d| matches!(d, DirKind::Prescribed { .. }))
+                {
+                    // carried by its constraint (a wheelset on the rails): see the doc comment
+                    continue;
+                }
+                let mut changed = Vec::new();
+                for (d, dv) in [
+                    (Dir::Y, wx * z_b),
+                    (Dir::Z, -wx * y_rel),
+                    (Dir::Roll, -wx),
+                    (Dir::Yaw, -wz),
+                ] {
+                    if let DirKind::Free(j) = b.dirs[d.index()] {
+                        if dv != 0.0 {
+                            x[nq + j] += dv;
+                            changed.push(format!("{} {:+.3e}", d.name(), dv));
+                        }
+                    }
+                }
+                if !changed.is_empty() {
+                    out.state_changed = true;
+                    notes.push(format!(
+                        "{} at path kink s = {bp:.3} m: {}",
+                        b.def.name,
+                        changed.join(", ")
+                    ));
+                }
+            }
+        }
+        if !notes.is_empty() {
+            out.note = Some(notes.join("; "));
+        }
         Ok(out)
     }
 

@@ -38,6 +38,16 @@ pub trait Path: Send + Sync {
     fn breakpoints(&self, _s0: f64, _s1: f64) -> Vec<f64> {
         Vec::new()
     }
+    /// Jumps of the frame's rates at arc length `s`: right limit minus left limit of the
+    /// curvature and of the bank slope. Non-zero only at a kink of the heading rate (a curve
+    /// entered without a spiral) or of the bank angle (the ends of a linear spiral, the curve
+    /// end of a one-quadratic spiral); there the frame's yaw or roll acceleration contains a
+    /// Dirac impulse that the piecewise-smooth [`Path::curvature_ds`] and [`Path::bank_ds2`]
+    /// do not carry, and the model applies it as a jump of the relative velocities. Every
+    /// such `s` must be among the [`Path::breakpoints`]. The default is a path without kinks.
+    fn rate_jump(&self, _s: f64) -> RateJump {
+        RateJump::default()
+    }
     /// Everything the model needs of the path at one station, in one call. The default calls
     /// the single-quantity methods; an implementation whose look-up is costly (a piecewise
     /// track searching its pieces) overrides it to find the station once. It must return the
@@ -64,6 +74,24 @@ pub trait Path: Send + Sync {
         let dtheta = self.heading(s1) - th0;
         let dy = self.heading_integral(s1) - self.heading_integral(s0) - th0 * (s1 - s0);
         (s1 - s0, dy, dtheta)
+    }
+}
+
+/// Jumps of the frame's rates at a kink of the path (see [`Path::rate_jump`]): right limit
+/// minus left limit.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RateJump {
+    /// Jump of the curvature (1/m); times the speed, the jump of the frame's yaw rate.
+    pub kappa: f64,
+    /// Jump of the bank slope `d phi / ds` (rad/m); times the speed, the jump of the frame's
+    /// roll rate.
+    pub bank_ds: f64,
+}
+
+impl RateJump {
+    /// `true` when both jumps are zero.
+    pub fn is_zero(&self) -> bool {
+        self.kappa == 0.0 && self.bank_ds == 0.0
     }
 }
 
