@@ -74,7 +74,10 @@
 //! before `s = 0` it continues with the values at `s = 0`. All quantities are finite for every
 //! finite `s`.
 
-use dycurv_multibody::{path::PathPoint, Path, SpeedProfile};
+use dycurv_multibody::{
+    path::{PathPoint, RateJump},
+    Path, SpeedProfile,
+};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -1237,6 +1240,37 @@ impl Path for Track {
         };
         pt.bank_axis_y = self.bank_axis_from(pt.bank, pt.bank_ds);
         pt
+    }
+    /// Right minus left limit of curvature and bank slope at `s`, from the polynomial pieces
+    /// on either side evaluated exactly at `s`. Differences below `1e-9` of the values'
+    /// magnitude are rounding between two pieces that join smoothly (the smooth spiral's
+    /// midpoint) and are returned as zero.
+    fn rate_jump(&self, s: f64) -> RateJump {
+        let eps = 1e-9 * (1.0 + s.abs());
+        let side = |probe: f64| -> (f64, f64) {
+            match self.locate(probe) {
+                Locus::Before(_) => (self.k_start, 0.0),
+                Locus::In(p, _) => {
+                    let u = s - p.s0;
+                    (poly(&p.k, u), poly_d(&p.b, u))
+                }
+                Locus::After(_) => (self.k_end, 0.0),
+            }
+        };
+        let (k_l, b_l) = side(s - eps);
+        let (k_r, b_r) = side(s + eps);
+        let jump = |l: f64, r: f64| {
+            let d = r - l;
+            if d.abs() <= 1e-9 * (l.abs() + r.abs()) {
+                0.0
+            } else {
+                d
+            }
+        };
+        RateJump {
+            kappa: jump(k_l, k_r),
+            bank_ds: jump(b_l, b_r),
+        }
     }
     fn breakpoints(&self, s0: f64, s1: f64) -> Vec<f64> {
         let lo = self.breaks.partition_point(|&b| b <= s0);

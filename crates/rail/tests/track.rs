@@ -641,3 +641,66 @@ fn quadratic_spiral_is_tangent_at_the_tangent_end_and_kinks_at_the_curve() {
     let total = k1 * (2.0 * l / 3.0 + lc);
     assert!((t.heading(2.0 * t0 + 2.0 * l + lc) - total).abs() < 1e-13);
 }
+
+/// `rate_jump` at every breakpoint equals the difference of the closed-form one-sided slopes:
+/// a linear spiral's bank slope `dphi/L` switches on and off at its ends; a one-quadratic
+/// spiral's bank slope is zero at the tangent and `2 dphi/L` at the curve; the smooth spiral
+/// has no kink; a curve entered without a spiral jumps in curvature by `1/R`. Curvature of
+/// every spiral is continuous (no yaw-rate jump).
+#[test]
+fn rate_jumps_are_the_kinks_of_the_closed_form_shapes() {
+    let (l, r, phi) = (40.0, 300.0, 0.1);
+    let closed = |shape: SpiralShape| -> [(f64, f64); 2] {
+        match shape {
+            SpiralShape::Linear => [(0.0, phi / l), (0.0, -phi / l)],
+            SpiralShape::Quadratic => [(0.0, 0.0), (0.0, -2.0 * phi / l)],
+            SpiralShape::Smooth => [(0.0, 0.0), (0.0, 0.0)],
+        }
+    };
+    for shape in [
+        SpiralShape::Linear,
+        SpiralShape::Quadratic,
+        SpiralShape::Smooth,
+    ] {
+        let t = Track::new(spec(vec![
+            Section::Tangent { length: 20.0 },
+            spiral(l, shape),
+            curve(50.0, r, Hand::Right, phi),
+        ]))
+        .unwrap();
+        let want = closed(shape);
+        for (k, s) in [20.0, 20.0 + l].into_iter().enumerate() {
+            let j = t.rate_jump(s);
+            assert!(
+                j.kappa.abs() < 1e-15,
+                "{shape:?} at {s}: kappa jump {}",
+                j.kappa
+            );
+            assert!(
+                (j.bank_ds - want[k].1).abs() < 1e-12,
+                "{shape:?} at {s}: bank slope jump {} vs {}",
+                j.bank_ds,
+                want[k].1
+            );
+        }
+        // every other breakpoint (the smooth spiral's midpoint, the track start) is smooth
+        for s in t.breakpoints(-1.0, t.length()) {
+            if (s - 20.0).abs() > 1e-9 && (s - 20.0 - l).abs() > 1e-9 {
+                assert!(t.rate_jump(s).is_zero(), "{shape:?}: jump at {s}");
+            }
+        }
+        // away from breakpoints: nothing
+        assert!(t.rate_jump(30.3).is_zero());
+    }
+    // no spiral: the yaw rate jumps
+    let t = Track::new(spec(vec![
+        Section::Tangent { length: 20.0 },
+        curve(50.0, r, Hand::Right, 0.0),
+    ]))
+    .unwrap();
+    let j = t.rate_jump(20.0);
+    assert!(
+        (j.kappa + 1.0 / r).abs() < 1e-15 && j.bank_ds == 0.0,
+        "{j:?}"
+    );
+}
