@@ -45,28 +45,28 @@
 //!     ```
 //!
 //!     The slope is zero at the tangent and `2 D / L` (twice the clothoid's) at the curve.
-//!     This is the reconstruction adopted for the report's spiral in the baseline scenario:
-//!     the report speaks of one "second order polynomial" per quantity fitted between tangent
+//!     This is the literal reading of the report's spiral (its Figure 2.2 is lost): the
+//!     report speaks of one "second order polynomial" per quantity fitted between tangent
 //!     and curve, calls the entry smooth, and places the peak flanging forces of all three
 //!     cars just before the constant-radius curve (146, 146 and 144 ft into the 150 ft spiral,
 //!     section 3.2), where this shape has its largest curvature rate; the two-halves shape has
 //!     it at mid-spiral. It is *not* the baseline: see below.
 //!
-//! **Kinks (named approximation).** Where the bank angle has a kink (both ends of a
-//! [`SpiralShape::Linear`] spiral, the curve end of a [`SpiralShape::Quadratic`] one) the
-//! frame's roll rate jumps and its roll acceleration contains a Dirac impulse. The
-//! [`Path`] interface reports the piecewise-smooth second derivative only, so the impulse is
-//! not applied: states measured relative to the frame keep their velocities, i.e. a body
-//! free in roll has its absolute roll rate changed by the frame's jump without a force acting.
-//! The same holds for the lateral velocity of a frame banked about the low rail. Use
-//! [`SpiralShape::Smooth`] (C1, no kinks) where that matters; the baseline scenario does.
+//! **Kinks.** Where the bank angle has a kink (both ends of a [`SpiralShape::Linear`] spiral,
+//! the curve end of a [`SpiralShape::Quadratic`] one) the frame's roll rate jumps and its roll
+//! acceleration contains a Dirac impulse; where a curve follows a tangent without a spiral the
+//! yaw rate jumps. The piecewise-smooth second derivatives do not carry the impulse;
+//! [`Path::rate_jump`] reports the jumps and the multibody core applies them at the stop times
+//! as jumps of the relative velocities (spring-supported bodies keep their absolute velocity;
+//! bodies whose height and roll follow the rails are carried by the frame, a named
+//! approximation of the core). A kink is a real jolt to the vehicle all the same: the wheelsets
+//! and the truck frames coupled to their roll change roll rate at once.
 //! Measured on the baseline curve entry (conventional, radial, FSR I cars, new wheels): the
 //! leading outer wheel meets its flange at 1.03, 1.03, 1.04 s with `Smooth`, 1.32, 1.26,
-//! 1.27 s with `Quadratic` and 0.66, 0.69, 0.70 s with `Linear`; the kinked shapes raise the
-//! peak flanging force of the radial and FSR I cars by 21-27 % (`Quadratic`) at the start of the
-//! curve, and with `Quadratic` the conventional car's front trailing wheelset grazes its flange
-//! at the kink where no contact mode is consistent on massless rails (the run stops there
-//! and names the guards).
+//! 1.27 s with `Quadratic` and 0.66, 0.69, 0.70 s with `Linear`. With `Quadratic` the peak
+//! flanging force of the three cars is 5822, 6050, 5547 lb, in the jolt just after the kink at
+//! the start of the curve (`Smooth`: 5616, 5405, 4825 lb; before the core applied the jump
+//! conditions, 6400, 6456, 6047 lb). The baseline scenario uses `Smooth`.
 //!
 //! Heading and its integral are exact polynomial integrals on each piece, with constants
 //! accumulated piece by piece. Beyond the end of the track the geometry continues with the
