@@ -7,10 +7,13 @@ use dycurv_multibody::{
     BodyDef, Dir, JacobianMode, MarkerDef, MbsSystem, Model, ModelBuilder, SpeedProfile,
     StraightPath, STANDARD_GRAVITY,
 };
-use dycurv_rail::creep::{CreepCoefficients, CreepModel, LoadScaling, NominalPatch};
-use dycurv_rail::wheel_rail_contact::{ConicalGeometry, WheelRailContact, WheelRailParams};
+use dycurv_rail::creep::{CreepModel, LoadScaling};
+use dycurv_rail::wheel_rail_contact::WheelRailContact;
 use std::process::Command;
 use std::sync::Arc;
+
+mod common;
+use common::conical_contact;
 
 const R0: f64 = 0.46; // rolling radius (m)
 const A: f64 = 0.75; // half contact distance (m)
@@ -78,26 +81,15 @@ fn suspended_wheelset(v: f64) -> Model {
         b.add_force(Box::new(e));
     }
     let n = wheel_load();
-    let coeff = CreepCoefficients::new(F, 0.0, 0.0, F).unwrap();
-    let patch = NominalPatch::new(coeff, None, n, LoadScaling::ReportA24).unwrap();
-    let params = WheelRailParams {
-        geometry: Arc::new(ConicalGeometry {
-            r0: R0,
-            a: A,
-            lambda: LAMBDA,
-            flange: None,
-        }),
-        creep: CreepModel::Heuristic,
-        tread_patch: patch,
-        flange_patch: patch,
-        mu_tread: 0.3,
-        mu_flange: 0.3,
-        // very stiff rails: the lateral rail deflection under the creep forces is negligible
-        rail_stiffness: 1e10,
-        rail_damping: 1e6,
-        drive_torque: 0.0,
-        load_scale: n,
-    };
+    let params = conical_contact(
+        R0,
+        A,
+        LAMBDA,
+        F,
+        n,
+        CreepModel::Heuristic,
+        LoadScaling::ReportA24,
+    );
     b.add_constraint(Box::new(WheelRailContact::new("ws.contact", ws, params)));
     b.build().unwrap()
 }

@@ -12,15 +12,18 @@ use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{
     BodyDef, Dir, JacobianMode, MbsSystem, ModelBuilder, SpeedProfile, STANDARD_GRAVITY,
 };
-use dycurv_rail::creep::{CreepCoefficients, CreepModel, LoadScaling, NominalPatch};
+use dycurv_rail::creep::{CreepModel, LoadScaling};
 use dycurv_rail::track::{
     radius_from_degree_chord, BankAxis, CurveRadius, Hand, Section, Superelevation, Track,
     TrackSpec,
 };
-use dycurv_rail::wheel_rail_contact::{ConicalGeometry, WheelRailContact, WheelRailParams};
+use dycurv_rail::wheel_rail_contact::WheelRailContact;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Arc;
+
+mod common;
+use common::conical_contact;
 
 const G: f64 = STANDARD_GRAVITY;
 
@@ -78,25 +81,15 @@ fn free_wheelset_settles_on_the_pure_rolling_line() {
             couplings: vec![],
         });
         let n = M * G / (2.0 * LAMBDA.atan().cos());
-        let coeff = CreepCoefficients::new(F, 0.0, 0.0, F).unwrap();
-        let patch = NominalPatch::new(coeff, None, n, LoadScaling::Hertz).unwrap();
-        let params = WheelRailParams {
-            geometry: Arc::new(ConicalGeometry {
-                r0: R0,
-                a: A,
-                lambda: LAMBDA,
-                flange: None,
-            }),
-            creep: CreepModel::LinearKalker,
-            tread_patch: patch,
-            flange_patch: patch,
-            mu_tread: 0.3,
-            mu_flange: 0.3,
-            rail_stiffness: 1e10,
-            rail_damping: 1e6,
-            drive_torque: 0.0,
-            load_scale: n,
-        };
+        let params = conical_contact(
+            R0,
+            A,
+            LAMBDA,
+            F,
+            n,
+            CreepModel::LinearKalker,
+            LoadScaling::Hertz,
+        );
         b.add_constraint(Box::new(WheelRailContact::new("ws.contact", ws, params)));
         let model = b.build().map_err(|e| e.to_string())?;
         Ok(MbsSystem::new(model, JacobianMode::Dense))

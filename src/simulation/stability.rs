@@ -44,7 +44,7 @@ use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{JacobianMode, MbsSystem, SpeedProfile};
 use dycurv_rail::track::{Section, Track, TrackSpec};
 use dycurv_rail::vehicle::{self, BuildOptions, SecondaryYawDef};
-use dycurv_solvers::{Options, Solver, Tolerance};
+use dycurv_solvers::{Options, SimResult, Solver, Tolerance};
 use serde_json::json;
 use std::path::Path;
 use std::sync::Arc;
@@ -230,33 +230,24 @@ pub fn nonlinear_critical_speed(
                 x
             }
         };
-        let mut sys = MbsSystem::new(model, JacobianMode::Dense);
-        sys.model_mut()
-            .init_modes(0.0, &x0)
-            .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
         let options = Options {
             t_end,
             rtol: 1e-5,
-            atol: Tolerance::Vector(ode_tolerances(sys.model())),
             output_interval: Some(0.002),
             max_steps: 20_000_000,
             chatter_window: 0.01,
             chatter_max_events: 40,
             ..Options::default()
         };
-        let r = Solver::CvodeBdf.simulate_ode(&mut sys, 0.0, &x0, &options, None);
-        if let Some(e) = &r.error {
-            return Err(CliError::Solver {
-                context: format!(
-                    "nonlinear critical-speed run at {:.2} m/s: {} at t = {:.6} s",
-                    speed.speed(e.t),
-                    r.solver,
-                    e.t
-                ),
-                source: Box::new(e.clone()),
-            });
-        }
-        Ok((r, iy))
+        let (_, r) = cvode_from(model, &x0, options, "initial modes", |t, solver| {
+            format!(
+                "nonlinear critical-speed run at {:.2} m/s: {} at t = {:.6} s",
+                speed.speed(t),
+                solver,
+                t
+            )
+        })?;
+        Ok::<_, CliError>((r, iy))
     };
     // amplitude (half peak-to-peak) of component iy per window of AMPLITUDE_WINDOW; a final
     // partial window is dropped
@@ -326,6 +317,35 @@ pub fn nonlinear_critical_speed(
     })
 }
 
+/// `model` in ODE form with a dense Jacobian, its modes initialised at `x0` (an error reads
+/// `modes_context: error`), simulated by CVODE BDF from `x0` with `options` and the model's
+/// per-state absolute tolerances; a solver failure at time `t` names the run as
+/// `run_context(t, solver name)`.
+fn cvode_from(
+    model: dycurv_multibody::Model,
+    x0: &[f64],
+    options: Options,
+    modes_context: &str,
+    run_context: impl FnOnce(f64, &str) -> String,
+) -> Result<(MbsSystem, SimResult), CliError> {
+    let mut sys = MbsSystem::new(model, JacobianMode::Dense);
+    sys.model_mut()
+        .init_modes(0.0, x0)
+        .map_err(|e| CliError::Internal(format!("{modes_context}: {e}")))?;
+    let options = Options {
+        atol: Tolerance::Vector(ode_tolerances(sys.model())),
+        ..options
+    };
+    let r = Solver::CvodeBdf.simulate_ode(&mut sys, 0.0, x0, &options, None);
+    if let Some(e) = &r.error {
+        return Err(CliError::Solver {
+            context: run_context(e.t, r.solver),
+            source: Box::new(e.clone()),
+        });
+    }
+    Ok((sys, r))
+}
+
 /// Linear modes of the vehicle in `vehicle_path` on tangent track at `speed` (m/s, > 0),
 /// linearised about the state after the settling run, with the centre plate treated as
 /// `centre_plate` says (see the module documentation).
@@ -346,28 +366,17 @@ pub fn modes_at(
         centre_plate == CentrePlateLinear::Sliding,
     )?;
     let x0 = vehicle::centred_state(&model, &parts, speed);
-    let mut sys = MbsSystem::new(model, JacobianMode::Dense);
-    sys.model_mut()
-        .init_modes(0.0, &x0)
-        .map_err(|e| CliError::Internal(format!("initial modes at {speed} m/s: {e}")))?;
     let options = Options {
         t_end: SETTLE_TIME,
         rtol: 1e-6,
-        atol: Tolerance::Vector(ode_tolerances(sys.model())),
         output_interval: Some(SETTLE_TIME),
         max_steps: 2_000_000,
         ..Options::default()
     };
-    let settled = Solver::CvodeBdf.simulate_ode(&mut sys, 0.0, &x0, &options, None);
-    if let Some(e) = &settled.error {
-        return Err(CliError::Solver {
-            context: format!(
-                "settling run at {speed} m/s: {} at t = {:.6} s",
-                settled.solver, e.t
-            ),
-            source: Box::new(e.clone()),
-        });
-    }
+    let modes_context = format!("initial modes at {speed} m/s");
+    let (mut sys, settled) = cvode_from(model, &x0, options, &modes_context, |t, solver| {
+        format!("settling run at {speed} m/s: {solver} at t = {t:.6} s")
+    })?;
     let n = sys.model().ode_len();
     let x = settled.final_state[..n].to_vec();
     sys.model_mut()

@@ -1,0 +1,41 @@
+//! Set-up shared by the top-level integration tests (each test crate uses a part of it).
+#![allow(dead_code)]
+
+use dycurv_rail::creep::{CreepCoefficients, CreepModel, LoadScaling, NominalPatch};
+use dycurv_rail::wheel_rail_contact::{ConicalGeometry, WheelRailParams};
+use std::sync::Arc;
+
+/// A conical wheelset on very stiff knife-edge rails (no flange): rolling radius `r0` (m),
+/// half contact distance `a` (m), conicity `lambda`; lateral and longitudinal creep
+/// coefficients `f` (N, no spin terms) at the nominal wheel load `n` (N), scaled with the load
+/// as `scaling` says; friction 0.3 on tread and flange; no drive torque. The rails' lateral
+/// stiffness (1e10 N/m) makes their deflection under the creep forces negligible.
+pub fn conical_contact(
+    r0: f64,
+    a: f64,
+    lambda: f64,
+    f: f64,
+    n: f64,
+    creep: CreepModel,
+    scaling: LoadScaling,
+) -> WheelRailParams {
+    let coeff = CreepCoefficients::new(f, 0.0, 0.0, f).unwrap();
+    let patch = NominalPatch::new(coeff, None, n, scaling).unwrap();
+    WheelRailParams {
+        geometry: Arc::new(ConicalGeometry {
+            r0,
+            a,
+            lambda,
+            flange: None,
+        }),
+        creep,
+        tread_patch: patch,
+        flange_patch: patch,
+        mu_tread: 0.3,
+        mu_flange: 0.3,
+        rail_stiffness: 1e10,
+        rail_damping: 1e6,
+        drive_torque: 0.0,
+        load_scale: n,
+    }
+}
