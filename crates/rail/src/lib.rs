@@ -6,6 +6,7 @@
 
 pub mod contact_geometry;
 pub mod creep;
+pub mod irregular_track;
 pub mod profile;
 pub mod simpack;
 pub mod track;

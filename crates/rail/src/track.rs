@@ -580,9 +580,12 @@ pub struct SineComponent {
 pub enum Irregularity {
     /// Sum of sines.
     Sines(Vec<SineComponent>),
-    /// Table of values at strictly increasing arc lengths, linearly interpolated (C0; the
-    /// derivative is piecewise constant, right-continuous). Outside the table the end values
-    /// are held.
+    /// Table of values at strictly increasing arc lengths, interpolated by the cubic spline
+    /// with zero slope at both ends (clamped): C2 inside the table, so the track travelled
+    /// (design plus irregularity, [`crate::irregular_track`]) has continuous heading and
+    /// curvature; its third derivative is piecewise constant. Outside the table the end values
+    /// are held (value and slope continuous at the table ends, the second derivative jumps
+    /// there).
     Table {
         /// Arc lengths (m), strictly increasing, at least two.
         s: Vec<f64>,
@@ -641,49 +644,129 @@ impl Irregularity {
         Ok(())
     }
 
-    /// Value at `s` (m).
-    pub fn value(&self, s: f64) -> f64 {
+    /// The irregularity prepared for evaluation (a table's spline solved once).
+    pub fn prepare(&self) -> IrregularityFn {
         match self {
-            Irregularity::Sines(c) => c
-                .iter()
-                .map(|k| k.amplitude * (std::f64::consts::TAU * s / k.wavelength + k.phase).sin())
-                .sum(),
-            Irregularity::Table { s: xs, value } => {
-                let n = xs.len();
-                if s <= xs[0] {
-                    return value[0];
-                }
-                if s >= xs[n - 1] {
-                    return value[n - 1];
-                }
-                let i = xs.partition_point(|&x| x <= s) - 1;
-                let t = (s - xs[i]) / (xs[i + 1] - xs[i]);
-                value[i] + t * (value[i + 1] - value[i])
+            Irregularity::Sines(c) => IrregularityFn::Sines(c.clone()),
+            Irregularity::Table { s, value } => IrregularityFn::Spline {
+                m: clamped_spline_second_derivatives(s, value),
+                s: s.clone(),
+                v: value.clone(),
+            },
+        }
+    }
+}
+
+/// An [`Irregularity`] ready for evaluation: its value and first three derivatives with
+/// respect to arc length at any `s`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum IrregularityFn {
+    /// Sum of sines (analytic derivatives).
+    Sines(Vec<SineComponent>),
+    /// Clamped cubic spline through the table: knots `s`, values `v`, second derivatives `m`.
+    Spline {
+        /// Knots (m).
+        s: Vec<f64>,
+        /// Values at the knots (m).
+        v: Vec<f64>,
+        /// Second derivatives at the knots (1/m).
+        m: Vec<f64>,
+    },
+}
+
+impl IrregularityFn {
+    /// Arc lengths where the second derivative jumps, with the jump (right minus left limit,
+    /// 1/m): a table's two ends, where the spline's end curvature meets the held end value.
+    /// Sines have none.
+    pub fn second_derivative_jumps(&self) -> Vec<(f64, f64)> {
+        match self {
+            IrregularityFn::Sines(_) => Vec::new(),
+            IrregularityFn::Spline { s, m, .. } => {
+                let n = s.len();
+                [(s[0], m[0]), (s[n - 1], -m[n - 1])]
+                    .into_iter()
+                    .filter(|(_, j)| *j != 0.0)
+                    .collect()
             }
         }
     }
 
-    /// Derivative with respect to `s` (dimensionless). For a table: the slope of the segment
-    /// containing `s` (right-continuous at knots), zero outside the table.
-    pub fn value_ds(&self, s: f64) -> f64 {
+    /// `[value (m), d/ds (1), d2/ds2 (1/m), d3/ds3 (1/m^2)]` at `s`; finite for every finite
+    /// `s`.
+    pub fn eval(&self, s: f64) -> [f64; 4] {
         match self {
-            Irregularity::Sines(c) => c
-                .iter()
-                .map(|k| {
+            IrregularityFn::Sines(c) => {
+                let mut out = [0.0; 4];
+                for k in c {
                     let w = std::f64::consts::TAU / k.wavelength;
-                    k.amplitude * w * (w * s + k.phase).cos()
-                })
-                .sum(),
-            Irregularity::Table { s: xs, value } => {
+                    let (sn, cs) = (w * s + k.phase).sin_cos();
+                    out[0] += k.amplitude * sn;
+                    out[1] += k.amplitude * w * cs;
+                    out[2] -= k.amplitude * w * w * sn;
+                    out[3] -= k.amplitude * w * w * w * cs;
+                }
+                out
+            }
+            IrregularityFn::Spline { s: xs, v, m } => {
                 let n = xs.len();
-                if s < xs[0] || s >= xs[n - 1] {
-                    return 0.0;
+                if s <= xs[0] {
+                    return [v[0], 0.0, 0.0, 0.0];
+                }
+                if s >= xs[n - 1] {
+                    return [v[n - 1], 0.0, 0.0, 0.0];
                 }
                 let i = xs.partition_point(|&x| x <= s) - 1;
-                (value[i + 1] - value[i]) / (xs[i + 1] - xs[i])
+                let h = xs[i + 1] - xs[i];
+                let a = (xs[i + 1] - s) / h;
+                let b = (s - xs[i]) / h;
+                let (m0, m1) = (m[i], m[i + 1]);
+                [
+                    a * v[i]
+                        + b * v[i + 1]
+                        + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0,
+                    (v[i + 1] - v[i]) / h - (3.0 * a * a - 1.0) / 6.0 * h * m0
+                        + (3.0 * b * b - 1.0) / 6.0 * h * m1,
+                    a * m0 + b * m1,
+                    (m1 - m0) / h,
+                ]
             }
         }
     }
+}
+
+/// Second derivatives at the knots of the cubic spline through `(x, y)` with zero slope at both
+/// ends (`x` strictly increasing, at least two points): the tridiagonal system of the spline's
+/// C2 conditions with the clamped end rows, solved by the Thomas algorithm (diagonally
+/// dominant, so no pivoting is needed).
+fn clamped_spline_second_derivatives(x: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    let (mut sub, mut diag, mut sup, mut rhs) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    for i in 0..n {
+        if i > 0 {
+            let h = x[i] - x[i - 1];
+            sub[i] = h / 6.0;
+            diag[i] += h / 3.0;
+            rhs[i] -= (y[i] - y[i - 1]) / h;
+        }
+        if i + 1 < n {
+            let h = x[i + 1] - x[i];
+            sup[i] = h / 6.0;
+            diag[i] += h / 3.0;
+            rhs[i] += (y[i + 1] - y[i]) / h;
+        }
+    }
+    for i in 1..n {
+        let w = sub[i] / diag[i - 1];
+        diag[i] -= w * sup[i - 1];
+        rhs[i] -= w * rhs[i - 1];
+    }
+    let mut m = vec![0.0; n];
+    m[n - 1] = rhs[n - 1] / diag[n - 1];
+    for i in (0..n - 1).rev() {
+        m[i] = (rhs[i] - sup[i] * m[i + 1]) / diag[i];
+    }
+    m
 }
 
 /// A complete, serde-deserialisable track description.
@@ -764,6 +847,8 @@ pub struct Track {
     h_end: f64,
     /// Sorted arc lengths where derivatives of curvature or bank (or the bank axis) jump.
     breaks: Vec<f64>,
+    alignment_fn: Option<IrregularityFn>,
+    cross_level_fn: Option<IrregularityFn>,
 }
 
 fn section_err(
@@ -958,6 +1043,8 @@ impl Track {
             b_end: poly(&last.b, last.len),
             theta_end: th,
             h_end: h,
+            alignment_fn: spec.alignment.as_ref().map(Irregularity::prepare),
+            cross_level_fn: spec.cross_level.as_ref().map(Irregularity::prepare),
             spec,
             pieces,
             section_ends,
@@ -1061,25 +1148,38 @@ impl Track {
 
     /// Lateral-alignment irregularity at `s` (m, positive to the left); zero without one.
     pub fn alignment(&self, s: f64) -> f64 {
-        self.spec.alignment.as_ref().map_or(0.0, |i| i.value(s))
+        self.alignment_derivatives(s)[0]
     }
 
     /// `d alignment / ds` at `s`.
     pub fn alignment_ds(&self, s: f64) -> f64 {
-        self.spec.alignment.as_ref().map_or(0.0, |i| i.value_ds(s))
+        self.alignment_derivatives(s)[1]
+    }
+
+    /// Alignment irregularity and its first three derivatives at `s` (see
+    /// [`IrregularityFn::eval`]); zeros without one.
+    pub fn alignment_derivatives(&self, s: f64) -> [f64; 4] {
+        self.alignment_fn.as_ref().map_or([0.0; 4], |f| f.eval(s))
     }
 
     /// Cross-level irregularity at `s` (m, left rail above right rail); zero without one.
     pub fn cross_level(&self, s: f64) -> f64 {
-        self.spec.cross_level.as_ref().map_or(0.0, |i| i.value(s))
+        self.cross_level_derivatives(s)[0]
     }
 
     /// `d cross_level / ds` at `s`.
     pub fn cross_level_ds(&self, s: f64) -> f64 {
-        self.spec
-            .cross_level
-            .as_ref()
-            .map_or(0.0, |i| i.value_ds(s))
+        self.cross_level_derivatives(s)[1]
+    }
+
+    /// Cross-level irregularity and its first three derivatives at `s`; zeros without one.
+    pub fn cross_level_derivatives(&self, s: f64) -> [f64; 4] {
+        self.cross_level_fn.as_ref().map_or([0.0; 4], |f| f.eval(s))
+    }
+
+    /// Whether the track has an alignment or cross-level irregularity.
+    pub fn has_irregularities(&self) -> bool {
+        self.alignment_fn.is_some() || self.cross_level_fn.is_some()
     }
 
     /// Every breakpoint of the geometry (section ends, smooth-spiral midpoints, the track start,

@@ -480,9 +480,12 @@ fn irregularities() {
         assert!((t.alignment(s) - v).abs() < 1e-16);
         assert!((t.alignment_ds(s) - d).abs() < 1e-15);
     }
-    assert!((t.cross_level(15.0) - 0.002).abs() < 1e-16);
-    assert!((t.cross_level(30.0) - 0.001).abs() < 1e-16);
-    assert!((t.cross_level_ds(30.0) + 0.0003).abs() < 1e-16);
+    // the table is a clamped spline: through the knots, flat at its ends, held outside
+    assert!(t.cross_level(10.0).abs() < 1e-16);
+    assert!((t.cross_level(20.0) - 0.004).abs() < 1e-16);
+    assert!((t.cross_level(40.0 - 1e-12) + 0.002).abs() < 1e-14);
+    assert!(t.cross_level_ds(10.0 + 1e-9).abs() < 1e-10);
+    assert!(t.cross_level_ds(40.0 - 1e-9).abs() < 1e-10);
     assert_eq!(t.cross_level(0.0), 0.0);
     assert_eq!(t.cross_level(100.0), -0.002);
     // Irregularities are not part of the designed geometry.
@@ -703,4 +706,60 @@ fn rate_jumps_are_the_kinks_of_the_closed_form_shapes() {
         (j.kappa + 1.0 / r).abs() < 1e-15 && j.bank_ds == 0.0,
         "{j:?}"
     );
+}
+
+/// A table irregularity is the clamped cubic spline: it reproduces exactly any cubic with zero
+/// slope at the table's ends (here the smoothstep `h (3x^2 - 2x^3)` sampled on uneven knots),
+/// derivatives included, and is C2 across its interior knots.
+#[test]
+fn table_irregularity_is_the_clamped_cubic_spline() {
+    let (l, h) = (20.0, 0.006);
+    let f = |s: f64| {
+        let x = s / l;
+        [
+            h * (3.0 * x * x - 2.0 * x.powi(3)),
+            h * (6.0 * x - 6.0 * x * x) / l,
+            h * (6.0 - 12.0 * x) / (l * l),
+            -12.0 * h / (l * l * l),
+        ]
+    };
+    let knots = [0.0, 3.0, 7.5, 11.0, 18.0, 20.0];
+    let table = Irregularity::Table {
+        s: knots.to_vec(),
+        value: knots.iter().map(|&s| f(s)[0]).collect(),
+    };
+    let g = table.prepare();
+    let mut s = 0.01;
+    while s < l {
+        let (got, want) = (g.eval(s), f(s));
+        for k in 0..4 {
+            let scale = want[k].abs().max(h / l.powi(k as i32));
+            assert!(
+                (got[k] - want[k]).abs() < 1e-9 * scale,
+                "s = {s}, derivative {k}: {} vs {}",
+                got[k],
+                want[k]
+            );
+        }
+        s += 0.37;
+    }
+    // C2 at an interior knot of an arbitrary table
+    let table = Irregularity::Table {
+        s: vec![0.0, 4.0, 9.0, 15.0],
+        value: vec![0.0, 0.003, -0.002, 0.001],
+    };
+    let g = table.prepare();
+    for &k in &[4.0, 9.0] {
+        let (a, b) = (g.eval(k - 1e-9), g.eval(k + 1e-9));
+        for d in 0..3 {
+            assert!((a[d] - b[d]).abs() < 1e-8, "knot {k}, derivative {d}");
+        }
+    }
+    // held outside; the end curvature meets the held value with a jump, reported as such
+    let jumps = g.second_derivative_jumps();
+    assert_eq!(jumps.len(), 2);
+    assert!((jumps[0].1 - g.eval(1e-12)[2]).abs() < 1e-9);
+    assert!((jumps[1].1 + g.eval(15.0 - 1e-12)[2]).abs() < 1e-9);
+    assert_eq!(g.eval(-3.0), [0.0, 0.0, 0.0, 0.0]);
+    assert_eq!(g.eval(30.0), [0.001, 0.0, 0.0, 0.0]);
 }
