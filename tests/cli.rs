@@ -387,10 +387,10 @@ fn run_writes_every_history_column_with_its_unit() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Track irregularities are parsed but not yet applied to the wheel/rail contact: a scenario
-/// with one is refused (exit 2, naming file and field) instead of running on smooth track.
+/// A malformed irregularity (a negative wavelength) is refused with exit 2, naming the file and
+/// the field, before anything runs.
 #[test]
-fn scenario_with_irregularities_is_refused_not_silently_smoothed() {
+fn scenario_with_bad_irregularity_names_the_field() {
     let dir = scratch("irregular");
     std::fs::create_dir_all(&dir).unwrap();
     let base = std::fs::read_to_string("models/scenarios/curve-entry-10deg.ron").unwrap();
@@ -401,7 +401,7 @@ fn scenario_with_irregularities_is_refused_not_silently_smoothed() {
         &scn,
         base.replace(
             needle,
-            &format!("{needle}\n        alignment: Some(Sines([(amplitude: 0.01, wavelength: 60.0, phase: 0.0)])),"),
+            &format!("{needle}\n        alignment: Some(Sines([(amplitude: 0.01, wavelength: -60.0, phase: 0.0)])),"),
         ),
     )
     .unwrap();
@@ -416,8 +416,9 @@ fn scenario_with_irregularities_is_refused_not_silently_smoothed() {
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("irregular.ron") && err.contains("track.alignment"),
+        err.contains("irregular.ron") && err.contains("alignment") && err.contains("wavelength"),
         "{err}"
     );
+    assert!(!dir.join("out").join("summary.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -11,6 +11,7 @@ pub mod summary;
 use crate::commands::SolverChoice;
 use crate::error::CliError;
 use dycurv_multibody::{consistent_dae_start, JacobianMode, MbsSystem, Model, Path as _};
+use dycurv_rail::irregular_track::IrregularTrack;
 use dycurv_rail::track::Track;
 use dycurv_rail::vehicle::{self, BuildOptions, VehicleDef, VehicleParts};
 use dycurv_solvers::{HybridModel, Options, SimResult, Solver, StateMut, StepSchedule, Tolerance};
@@ -129,7 +130,12 @@ pub fn prepare(
 ) -> Result<PreparedRun, CliError> {
     let def = vehicle::load(vehicle_path).map_err(input_err)?;
     let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
-    let track = Arc::new(Track::new(scn.track.clone()).map_err(input_err)?);
+    let track = Arc::new(Track::new(scn.track.clone()).map_err(|e| CliError::Model {
+        path: Some(scn.path.clone()),
+        line: None,
+        field: "track".into(),
+        message: e.to_string(),
+    })?);
     // the carbody centre starts where the leading wheelset is ahead of it by its station
     let wheelset_stations = vehicle::wheelset_stations(&def, vehicle_path).map_err(input_err)?;
     let lead = wheelset_stations
@@ -141,9 +147,27 @@ pub fn prepare(
         locate_friction_kinks: solver != SolverChoice::Rk4,
     };
     let speed = dycurv_multibody::SpeedProfile::Constant(scn.speed);
+    // the path the bodies' frames follow: the designed track, plus its irregularities (the
+    // cross-level turns into roll over the wheelset's centred contact distance)
+    let path: Arc<dyn dycurv_multibody::Path> = if track.has_irregularities() {
+        let half = geometry
+            .tread(dycurv_rail::wheel_rail_contact::Side::Left, 0.0)
+            .map_err(|e| CliError::Internal(format!("centred contact point: {e:?}")))?
+            .y
+            .abs();
+        Arc::new(
+            IrregularTrack::new(track.clone(), half).map_err(|message| CliError::Model {
+                path: Some(scn.path.clone()),
+                line: None,
+                field: "track.cross_level".into(),
+                message,
+            })?,
+        )
+    } else {
+        track.clone()
+    };
     let (model, parts) =
-        vehicle::build(&def, vehicle_path, geometry, track.clone(), speed, s0, opts)
-            .map_err(input_err)?;
+        vehicle::build(&def, vehicle_path, geometry, path, speed, s0, opts).map_err(input_err)?;
     let x0 = vehicle::centred_state(&model, &parts, scn.speed);
     let state_names = model.state_names()[..model.ode_len()].to_vec();
     let channel_names: Vec<String> = model

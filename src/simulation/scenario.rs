@@ -207,23 +207,6 @@ pub fn load(path: &Path) -> Result<Scenario, CliError> {
             .map(|a| conv_irregularity(u, path, "track.cross_level", a))
             .transpose()?,
     };
-    // Irregularities are part of the track model (`dycurv_rail::track`) but the wheel/rail
-    // contact does not read them yet: refuse rather than run as if they were applied.
-    for (field, present) in [
-        ("track.alignment", track.alignment.is_some()),
-        ("track.cross_level", track.cross_level.is_some()),
-    ] {
-        if present {
-            return Err(CliError::Model {
-                path: Some(path.to_path_buf()),
-                line: None,
-                field: field.into(),
-                message: "track irregularities are not yet applied to the wheel/rail contact \
-                          (the vehicle would run on the smooth track); remove the field"
-                    .into(),
-            });
-        }
-    }
     let speed = conv(u, path, "speed", def.speed, Quantity::Speed)?;
     if speed.is_nan() || speed <= 0.0 {
         return Err(CliError::Model {

@@ -1,0 +1,144 @@
+//! Track irregularities reach the vehicle: checked against the statics of the whole car, which
+//! do not depend on how the model routes the irregularity to the contact.
+//!
+//! - A cross-level ramp held constant is a cant on tangent track: in equilibrium the rails carry
+//!   the car's weight component `W sin(phi)`, `phi = c / (2a)` for the cross-level `c` over the
+//!   distance `2a` between the wheels' centred contact points (the conversion the run uses).
+//! - A long, slow alignment bump is a gentle curve: quasi-statically the rails supply each
+//!   body's centripetal force, `sum m V^2 a''(s_body)`, with `a''` the bump's curvature at
+//!   the body's station.
+//!
+//! Both use the conventional car with Heumann wheels (single-point contact throughout) and the
+//! report's weights (Table 2.1: carbody 70 190 lb, truck frame 4 697 lb, wheelset 4 054 lb;
+//! vehicle 95 800 lb).
+
+use dycurv::commands::SolverChoice;
+use dycurv::simulation::{scenario, simulate, RunData};
+use std::path::{Path, PathBuf};
+
+const MODEL: &str = "models/conventional-heumann.ron";
+const SPEED: f64 = 45.0; // ft/s
+const LB: f64 = 4.448_221_615_260_5; // N
+
+fn run(name: &str, irregularity: &str, lead_start: f64, duration: f64) -> RunData {
+    let text = format!(
+        "Scenario(name: \"{name}\", units: us,
+            track: (sections: [Tangent(length: 3000.0)], {irregularity}),
+            speed: {SPEED}, leading_wheelset_start: {lead_start}, duration: {duration},
+            solver: Cvode, output_interval: 0.01, rtol: 1e-7)"
+    );
+    let path: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}.ron"));
+    std::fs::write(&path, text).unwrap();
+    let scn = scenario::load(&path).expect("scenario");
+    let data = simulate(Path::new(MODEL), scn, SolverChoice::Cvode, None, None, None).expect("run");
+    assert!(
+        data.result.error.is_none(),
+        "{name}: {:?}",
+        data.result.error.as_ref().map(|e| e.to_string())
+    );
+    data
+}
+
+/// Net lateral force of all wheels on the rails, +y (left), N, at sample `k`.
+fn net_rail_force(d: &RunData, k: usize) -> f64 {
+    (1..=4)
+        .map(|w| {
+            let l = d
+                .channel(&format!("ws{w}.contact.left.lateral_force"))
+                .unwrap();
+            let r = d
+                .channel(&format!("ws{w}.contact.right.lateral_force"))
+                .unwrap();
+            // each wheel's lateral force is positive outward (left wheel +y, right wheel -y)
+            d.channels[k][l] - d.channels[k][r]
+        })
+        .sum()
+}
+
+#[test]
+fn cross_level_held_constant_loads_the_rails_with_the_weight_component() {
+    let c: f64 = 0.1; // ft: a 1.2 in cross-level, ramped over 200 ft
+    let d = run(
+        "cross-level-ramp",
+        &format!("cross_level: Some(Table(s: [100.0, 300.0], value: [0.0, {c}]))"),
+        20.0,
+        11.0,
+    );
+    // the centred contact points of the shipped Heumann pair: +-29.474 in (profiles/README.md)
+    let a = 29.474 / 12.0;
+    let phi = (c / (2.0 * a)).atan();
+    let want = -95_800.0 * LB * phi.sin(); // the car pushes the rails towards the low (right) rail
+                                           // mean over the last second (the whole car has been on the constant cross-level for 3 s)
+    let n = d.times.len();
+    let last: Vec<usize> = (0..n)
+        .filter(|&k| d.times[k] >= d.times[n - 1] - 1.0)
+        .collect();
+    let got = last.iter().map(|&k| net_rail_force(&d, k)).sum::<f64>() / last.len() as f64;
+    assert!(
+        ((got - want) / want).abs() < 0.01,
+        "net rail force {got:.1} N, weight component {want:.1} N"
+    );
+    // before the ramp (t = 0) the tangent is level: nothing
+    assert!(net_rail_force(&d, 0).abs() < 1e-6 * want.abs());
+}
+
+#[test]
+fn slow_alignment_bump_loads_the_rails_with_the_centripetal_forces() {
+    // raised-cosine bump a(s) = A (1 - cos(2 pi (s - s1) / L)) / 2 over [s1, s1 + L], tabulated
+    // every 5 ft (the run interpolates the table with a clamped cubic spline)
+    let (amp, s1, len) = (1.0, 100.0, 600.0);
+    let w = std::f64::consts::TAU / len;
+    let knots: Vec<f64> = (0..=120).map(|i| s1 + 5.0 * i as f64).collect();
+    let vals: Vec<f64> = knots
+        .iter()
+        .map(|&s| amp * (1.0 - (w * (s - s1)).cos()) / 2.0)
+        .collect();
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.12}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let lead_start = 60.0;
+    let d = run(
+        "alignment-bump",
+        &format!(
+            "alignment: Some(Table(s: [{}], value: [{}]))",
+            list(&knots),
+            list(&vals)
+        ),
+        lead_start,
+        9.0,
+    );
+    let curvature = |s: f64| amp / 2.0 * w * w * (w * (s - s1)).cos(); // 1/ft
+                                                                       // sample where the carbody centre is at the bump's middle (s1 + L/2); the leading
+                                                                       // wheelset is 27.5 ft ahead of the carbody centre
+    let t_mid = (s1 + len / 2.0 + 27.5 - lead_start) / SPEED;
+    let k = d
+        .times
+        .iter()
+        .position(|&t| t >= t_mid - 1e-9)
+        .expect("sample at the bump's middle");
+    let sc = lead_start - 27.5 + SPEED * d.times[k];
+    let bodies: [(f64, f64); 7] = [
+        (70_190.0, 0.0),
+        (4_697.0, 23.75),
+        (4_697.0, -23.75),
+        (4_054.0, 27.5),
+        (4_054.0, 20.0),
+        (4_054.0, -20.0),
+        (4_054.0, -27.5),
+    ];
+    let g = 32.174; // ft/s^2: weights to slugs
+    let centripetal: f64 = bodies
+        .iter()
+        .map(|&(wt, x)| wt / g * SPEED * SPEED * curvature(sc + x))
+        .sum::<f64>(); // lb, towards +y for positive curvature
+    let want = -centripetal * LB; // the rails supply it: the wheels push them the other way
+    let got = net_rail_force(&d, k);
+    // measured: 1.7 % (the car lags the bump slightly; 0.075 Hz against its ~1 Hz modes)
+    assert!(
+        ((got - want) / want).abs() < 0.05,
+        "net rail force {got:.1} N, centripetal {want:.1} N"
+    );
+}
