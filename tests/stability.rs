@@ -4,8 +4,8 @@
 use dycurv_multibody::elements::{SpringDamper, SpringDamperDef};
 use dycurv_multibody::linear::linearise;
 use dycurv_multibody::{
-    BodyDef, Dir, JacobianMode, MarkerDef, MbsSystem, Model, ModelBuilder, SpeedProfile,
-    StraightPath, STANDARD_GRAVITY,
+    BodyDef, JacobianMode, MarkerDef, MbsSystem, Model, ModelBuilder, SpeedProfile, StraightPath,
+    STANDARD_GRAVITY,
 };
 use dycurv_rail::creep::{CreepModel, LoadScaling};
 use dycurv_rail::wheel_rail_contact::WheelRailContact;
@@ -13,7 +13,7 @@ use std::process::Command;
 use std::sync::Arc;
 
 mod common;
-use common::conical_contact;
+use common::{conical_contact, wheelset_body};
 
 const R0: f64 = 0.46; // rolling radius (m)
 const A: f64 = 0.75; // half contact distance (m)
@@ -48,16 +48,7 @@ fn suspended_wheelset(v: f64) -> Model {
         spin: false,
         couplings: vec![],
     });
-    let ws = b.add_body(BodyDef {
-        name: "ws".into(),
-        mass: M,
-        inertia: INERTIA,
-        station: 0.0,
-        height: R0,
-        dofs: vec![Dir::Y, Dir::Yaw],
-        spin: true,
-        couplings: vec![],
-    });
+    let ws = b.add_body(wheelset_body(M, INERTIA, R0));
     let marker = |body: &str, y: f64| MarkerDef {
         body: body.into(),
         pos: [0.0, y, 0.0],

@@ -10,7 +10,7 @@ use dycurv::simulation::{scenario, simulate};
 use dycurv_multibody::equilibrium::{solve_continuation, EquilibriumOptions};
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{
-    BodyDef, Dir, JacobianMode, MbsSystem, ModelBuilder, SpeedProfile, STANDARD_GRAVITY,
+    Dir, JacobianMode, MbsSystem, ModelBuilder, SpeedProfile, STANDARD_GRAVITY,
 };
 use dycurv_rail::creep::{CreepModel, LoadScaling};
 use dycurv_rail::track::{
@@ -23,7 +23,7 @@ use std::process::Command;
 use std::sync::Arc;
 
 mod common;
-use common::conical_contact;
+use common::{conical_contact, wheelset_body};
 
 const G: f64 = STANDARD_GRAVITY;
 
@@ -70,16 +70,7 @@ fn free_wheelset_settles_on_the_pure_rolling_line() {
     let v = (G * radius * bank.tan()).sqrt();
     let build = |p: f64| -> Result<MbsSystem, String> {
         let mut b = ModelBuilder::new(curve(radius, bank, p), SpeedProfile::Constant(v), 200.0);
-        let ws = b.add_body(BodyDef {
-            name: "ws".into(),
-            mass: M,
-            inertia: [70.0, 10.0, 700.0],
-            station: 0.0,
-            height: R0,
-            dofs: vec![Dir::Y, Dir::Yaw],
-            spin: true,
-            couplings: vec![],
-        });
+        let ws = b.add_body(wheelset_body(M, [70.0, 10.0, 700.0], R0));
         let n = M * G / (2.0 * LAMBDA.atan().cos());
         let params = conical_contact(
             R0,

@@ -1,9 +1,25 @@
 //! Set-up shared by the top-level integration tests (each test crate uses a part of it).
 #![allow(dead_code)]
 
+use dycurv_multibody::{BodyDef, Dir};
 use dycurv_rail::creep::{CreepCoefficients, CreepModel, LoadScaling, NominalPatch};
 use dycurv_rail::wheel_rail_contact::{ConicalGeometry, WheelRailParams};
 use std::sync::Arc;
+
+/// A spinning wheelset body `ws` of `mass` (kg) and principal `inertia` (kg m^2) at station 0,
+/// axle height `r0` (m), free laterally and in yaw.
+pub fn wheelset_body(mass: f64, inertia: [f64; 3], r0: f64) -> BodyDef {
+    BodyDef {
+        name: "ws".into(),
+        mass,
+        inertia,
+        station: 0.0,
+        height: r0,
+        dofs: vec![Dir::Y, Dir::Yaw],
+        spin: true,
+        couplings: vec![],
+    }
+}
 
 /// A conical wheelset on very stiff knife-edge rails (no flange): rolling radius `r0` (m),
 /// half contact distance `a` (m), conicity `lambda`; lateral and longitudinal creep

@@ -411,6 +411,20 @@ fn jacobian(
     Ok(jac)
 }
 
+/// `build(p)` in the force and constraint modes of `sys` (the previous solution's).
+fn build_in_modes<B>(build: &mut B, p: f64, sys: &MbsSystem) -> Result<MbsSystem, EquilibriumError>
+where
+    B: FnMut(f64) -> Result<MbsSystem, String>,
+{
+    let (fm, cm) = sys.model().modes();
+    let mut s = build(p).map_err(|message| EquilibriumError::Build {
+        parameter: p,
+        message,
+    })?;
+    s.model_mut().set_modes(&fm, &cm);
+    Ok(s)
+}
+
 /// Newton's failure after `iterations` iterations at the reduced residual `r` (max norm
 /// `residual`), naming the unknown whose equation is worst.
 fn no_convergence(
@@ -832,71 +846,58 @@ where
     let mut tried_pseudo = false;
     while p < 1.0 {
         let p_try = (p + step).min(1.0);
-        let (fm, cm) = sys.model().modes();
-        let attempt = build(p_try)
-            .map_err(|message| EquilibriumError::Build {
-                parameter: p_try,
-                message,
-            })
-            .and_then(|mut s| {
-                s.model_mut().set_modes(&fm, &cm);
-                let r = solve(&mut s, t, &sol.x, &opts, p_try);
-                evals += s.rhs_evals();
-                r.map(|e| (s, e))
-            });
-        match attempt {
-            Ok((s, mut e)) => {
-                sys = s;
-                total += e.total_iterations;
-                transitions.append(&mut e.transitions);
-                sol = e;
-                p = p_try;
-                steps += 1;
-                tried_pseudo = false;
-                step = (step * 1.5).min(1.0);
-            }
+        let attempt = build_in_modes(&mut build, p_try, &sys).and_then(|mut s| {
+            let r = solve(&mut s, t, &sol.x, &opts, p_try);
+            evals += s.rhs_evals();
+            r.map(|e| (s, e))
+        });
+        // the accepted solution at p_try, and whether the pseudo-transient run reached it
+        let accepted = match attempt {
+            Ok(found) => Some((found, false)),
             Err(err @ (EquilibriumError::Build { .. } | EquilibriumError::Input(_))) => {
                 return Err(err)
             }
             Err(err) => {
                 // once per accepted step: the dynamics from the previous solution to the
                 // equilibrium at p_try (a fold of the branch, see `pseudo_transient`)
+                let mut jump = None;
                 if !tried_pseudo {
                     tried_pseudo = true;
-                    let (fm, cm) = sys.model().modes();
-                    let jump = build(p_try)
-                        .map_err(|message| EquilibriumError::Build {
-                            parameter: p_try,
-                            message,
-                        })
+                    jump = build_in_modes(&mut build, p_try, &sys)
                         .and_then(|mut s| {
-                            s.model_mut().set_modes(&fm, &cm);
                             let mut x = sol.x.clone();
                             let r = pseudo_transient(&mut s, t, &mut x, p_try)
                                 .and_then(|_| solve(&mut s, t, &x, &opts, p_try));
                             evals += s.rhs_evals();
                             r.map(|e| (s, e))
+                        })
+                        .ok();
+                }
+                if jump.is_none() {
+                    step *= 0.5;
+                    if step < opts.min_step {
+                        return Err(EquilibriumError::Stalled {
+                            parameter: p,
+                            step,
+                            last: Box::new(err),
                         });
-                    if let Ok((s, mut e)) = jump {
-                        sys = s;
-                        total += e.total_iterations;
-                        transitions.append(&mut e.transitions);
-                        sol = e;
-                        p = p_try;
-                        steps += 1;
-                        pseudo_steps += 1;
-                        tried_pseudo = false;
-                        continue;
                     }
                 }
-                step *= 0.5;
-                if step < opts.min_step {
-                    return Err(EquilibriumError::Stalled {
-                        parameter: p,
-                        step,
-                        last: Box::new(err),
-                    });
-                }
+                jump.map(|found| (found, true))
+            }
+        };
+        if let Some(((s, mut e), pseudo)) = accepted {
+            sys = s;
+            total += e.total_iterations;
+            transitions.append(&mut e.transitions);
+            sol = e;
+            p = p_try;
+            steps += 1;
+            tried_pseudo = false;
+            if pseudo {
+                pseudo_steps += 1;
+            } else {
+                step = (step * 1.5).min(1.0);
             }
         }
     }
