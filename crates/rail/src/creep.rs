@@ -121,6 +121,27 @@ pub fn cbrt(x: f64) -> f64 {
     y - (y - x / (y * y)) * (1.0 / 3.0)
 }
 
+/// Reciprocal cube root `x^{-1/3}` without a division, within about one unit in the last
+/// place for positive `x` between 1e-100 and 1e100 (other arguments: `1 / x.cbrt()`). A first
+/// guess from the exponent bits (a magic constant minus the bit pattern divided by three;
+/// relative error below 3.5 %), then two fourth-order steps of the series
+/// `y (1 - e)^{-1/3} = y (1 + e/3 + 2e^2/9 + 14e^3/81 + ...)`, `e = 1 - x y^3` (truncation
+/// error `35/243 e^4` per step: 2e-5, then 1e-18). Multiplications only, so the load scaling
+/// of the creep coefficients gets `(N/N*)^{1/3} = x y^2` and `1/N = y^3 / N*` from it without
+/// the latency of a division ([`LoadedPatch`]).
+#[inline]
+pub fn inv_cbrt(x: f64) -> f64 {
+    if !(x > 1e-100 && x < 1e100) {
+        return 1.0 / x.cbrt();
+    }
+    let mut y = f64::from_bits(0x553E_F0F4_0000_0000 - x.to_bits() / 3);
+    for _ in 0..2 {
+        let e = 1.0 - x * (y * y * y);
+        y += y * (e * (1.0 / 3.0 + e * (2.0 / 9.0 + e * (14.0 / 81.0))));
+    }
+    y
+}
+
 // ---------------------------------------------------------------------------------------------
 // Basic types
 // ---------------------------------------------------------------------------------------------
@@ -472,6 +493,176 @@ impl CreepModel {
             }
             CreepModel::Polach(_) => None,
         }
+    }
+}
+
+/// A contact patch's nominal properties, creep law and friction coefficient, prepared for
+/// evaluation at many normal forces (the normal-force iteration of a wheel/rail contact
+/// evaluates each patch several times per right-hand side).
+///
+/// The reciprocals of the nominal load and of the friction coefficient are stored, and the
+/// load scaling takes `(N/N*)^{1/3}` and `1/N` from one [`inv_cbrt`], so that the linear and
+/// heuristic laws, with their load derivatives, need one square root and (for the
+/// derivative, or a saturated patch) one division per evaluation. The results equal
+/// `law.forces(xi, N, mu, &nominal.at_load(N))` and
+/// [`CreepModel::forces_with_load_derivative`] to rounding (a few units in the last place).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadedPatch {
+    nominal: NominalPatch,
+    law: CreepModel,
+    mu: f64,
+    inv_nominal_load: f64,
+    inv_mu: f64,
+}
+
+impl LoadedPatch {
+    /// The patch `nominal` (validated: positive nominal load) under `law` with friction
+    /// coefficient `mu`.
+    pub fn new(nominal: NominalPatch, law: CreepModel, mu: f64) -> Self {
+        LoadedPatch {
+            nominal,
+            law,
+            mu,
+            inv_nominal_load: 1.0 / nominal.nominal_load,
+            inv_mu: if mu > 0.0 { 1.0 / mu } else { 0.0 },
+        }
+    }
+
+    /// The nominal patch.
+    pub fn nominal(&self) -> &NominalPatch {
+        &self.nominal
+    }
+
+    /// The creep law.
+    pub fn law(&self) -> &CreepModel {
+        &self.law
+    }
+
+    /// The friction coefficient.
+    pub fn mu(&self) -> f64 {
+        self.mu
+    }
+
+    /// Patch properties at normal force `n > 0` (as [`NominalPatch::at_load`]) and `1/n`.
+    #[inline]
+    fn scaled(&self, n: f64) -> (PatchProperties, f64) {
+        let r = n * self.inv_nominal_load;
+        let y = inv_cbrt(r);
+        let y2 = y * y;
+        let c = r * y2;
+        let inv_n = self.inv_nominal_load * (y2 * y);
+        let props = PatchProperties {
+            coefficients: self
+                .nominal
+                .coefficients
+                .scaled_with(r, c, self.nominal.scaling),
+            ellipse: self.nominal.ellipse.map(|e| ContactEllipse {
+                a: c * e.a,
+                b: c * e.b,
+            }),
+        };
+        (props, inv_n)
+    }
+
+    /// Creep forces at normal force `n` (zero for `n <= 0`).
+    #[inline]
+    pub fn forces(&self, xi: &Creepages, n: f64) -> CreepForces {
+        if n <= 0.0 || n.is_nan() {
+            return CreepForces::ZERO;
+        }
+        let (props, inv_n) = self.scaled(n);
+        match self.law {
+            CreepModel::LinearKalker => linear(xi, &props.coefficients),
+            CreepModel::Heuristic => {
+                if self.mu <= 0.0 || self.mu.is_nan() {
+                    return CreepForces::ZERO;
+                }
+                let lin = linear(xi, &props.coefficients);
+                let r = lin.resultant();
+                let beta = r * (self.inv_mu * inv_n);
+                let eps = if beta < 3.0 {
+                    1.0 + beta * (-1.0 / 3.0 + beta * (1.0 / 27.0))
+                } else {
+                    self.mu * n / r
+                };
+                CreepForces {
+                    fx: eps * lin.fx,
+                    fy: eps * lin.fy,
+                    mz: eps * lin.mz,
+                }
+            }
+            CreepModel::Polach(p) => p.forces(xi, n, self.mu, &props),
+        }
+    }
+
+    /// Creep forces at normal force `n` and their total derivative with respect to `n`
+    /// (analytic for [`LinearKalker`] and [`HeuristicSaturation`], `None` for [`Polach`],
+    /// whose caller differences [`LoadedPatch::forces`]). Zero for `n <= 0`.
+    #[inline]
+    pub fn forces_with_load_derivative(
+        &self,
+        xi: &Creepages,
+        n: f64,
+    ) -> (CreepForces, Option<CreepForces>) {
+        if let CreepModel::Polach(_) = self.law {
+            return (self.forces(xi, n), None);
+        }
+        if n <= 0.0 || n.is_nan() {
+            return (CreepForces::ZERO, Some(CreepForces::ZERO));
+        }
+        let (props, inv_n) = self.scaled(n);
+        let c = &props.coefficients;
+        // f11 ~ N^(2/3), f12 ~ N, f22 ~ N^(4/3), f33 ~ N (ReportA24) or N^(2/3) (Hertz)
+        let e33 = match self.nominal.scaling {
+            LoadScaling::ReportA24 => 1.0,
+            LoadScaling::Hertz => 2.0 / 3.0,
+        };
+        let dcoef = CreepCoefficients {
+            f11: 2.0 / 3.0 * c.f11 * inv_n,
+            f12: c.f12 * inv_n,
+            f22: 4.0 / 3.0 * c.f22 * inv_n,
+            f33: e33 * c.f33 * inv_n,
+        };
+        let lin = linear(xi, c);
+        let dlin = linear(xi, &dcoef);
+        if let CreepModel::LinearKalker = self.law {
+            return (lin, Some(dlin));
+        }
+        if self.mu <= 0.0 || self.mu.is_nan() {
+            return (CreepForces::ZERO, Some(CreepForces::ZERO));
+        }
+        let fmax = self.mu * n;
+        let inv_fmax = self.inv_mu * inv_n;
+        let r = lin.resultant();
+        // 1/|F'| and d|F'|/dN (zero where the unsaturated resultant vanishes)
+        let (inv_r, dr) = if r > 0.0 {
+            let inv_r = 1.0 / r;
+            (inv_r, (lin.fx * dlin.fx + lin.fy * dlin.fy) * inv_r)
+        } else {
+            (0.0, 0.0)
+        };
+        let beta = r * inv_fmax;
+        let (eps, deps) = if beta < 3.0 {
+            let dbeta = dr * inv_fmax - beta * inv_n;
+            (
+                1.0 + beta * (-1.0 / 3.0 + beta * (1.0 / 27.0)),
+                (-1.0 / 3.0 + beta * (2.0 / 27.0)) * dbeta,
+            )
+        } else {
+            // eps = mu N / |F'|
+            (fmax * inv_r, (self.mu - fmax * dr * inv_r) * inv_r)
+        };
+        let f = CreepForces {
+            fx: eps * lin.fx,
+            fy: eps * lin.fy,
+            mz: eps * lin.mz,
+        };
+        let df = CreepForces {
+            fx: deps * lin.fx + eps * dlin.fx,
+            fy: deps * lin.fy + eps * dlin.fy,
+            mz: deps * lin.mz + eps * dlin.mz,
+        };
+        (f, Some(df))
     }
 }
 
@@ -1484,6 +1675,100 @@ mod tests {
         assert!(p
             .forces_with_load_derivative(&Creepages::default(), 5e4, 0.3, &pp, &dc)
             .is_none());
+    }
+
+    #[test]
+    fn fast_reciprocal_cube_root_is_within_about_one_ulp() {
+        for (x, r) in [
+            (1.0, 1.0),
+            (8.0, 0.5),
+            (0.125, 2.0),
+            (1e-6, 1e2),
+            (1e6, 1e-2),
+        ] {
+            assert!(
+                (inv_cbrt(x) - r).abs() <= 2.0 * f64::EPSILON * r,
+                "inv_cbrt({x})"
+            );
+        }
+        // log-uniform sample of the fast range against 1 / (the library's cube root), which
+        // is itself within one unit of the last place
+        let mut worst = 0.0_f64;
+        for k in 0..200_001 {
+            let x = 10f64.powf(-99.0 + 198.0 * k as f64 / 200_000.0);
+            let (a, b) = (1.0 / x.cbrt(), inv_cbrt(x));
+            worst = worst.max(((b - a) / a).abs());
+        }
+        assert!(
+            worst <= 2.0 * f64::EPSILON,
+            "largest relative error {worst:e}"
+        );
+        for x in [0.0, -8.0, 1e200, f64::INFINITY] {
+            assert_eq!(inv_cbrt(x), 1.0 / x.cbrt());
+        }
+        assert!(inv_cbrt(f64::NAN).is_nan());
+    }
+
+    /// The prepared patch gives the forces and load derivatives of the general path (load
+    /// scaling by `NominalPatch::at_load`, the law's own functions) to rounding, for every
+    /// law, both scalings, unsaturated to fully saturated patches, and zero load or friction.
+    #[test]
+    fn loaded_patch_matches_the_general_path() {
+        let c = CreepCoefficients::new(4.85e6, 3.5e3, 1.1e1, 5.25e6).unwrap();
+        let ell = Some(ContactEllipse::new(6e-3, 4e-3).unwrap());
+        let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-14 * scale;
+        for scaling in [LoadScaling::ReportA24, LoadScaling::Hertz] {
+            let nom = NominalPatch::new(c, ell, 66723.0, scaling).unwrap();
+            for law in [
+                CreepModel::LinearKalker,
+                CreepModel::Heuristic,
+                CreepModel::Polach(Polach::ORIGINAL),
+            ] {
+                for mu in [0.0, 0.3] {
+                    let lp = LoadedPatch::new(nom, law, mu);
+                    for (xi, n) in [
+                        ((1e-5, -2e-5, 0.01), 53000.0),
+                        ((1e-3, -2e-3, 0.1), 53000.0),
+                        ((2e-2, -3e-2, 0.5), 20000.0),
+                        ((1e-3, 1e-3, 0.0), 0.0),
+                        ((1e-3, 1e-3, 0.0), -5.0),
+                    ] {
+                        let xi = Creepages {
+                            xi_x: xi.0,
+                            xi_y: xi.1,
+                            xi_sp: xi.2,
+                        };
+                        let props = nom.at_load(n);
+                        let f0 = law.forces(&xi, n, mu, &props);
+                        let scale = f0.fx.abs() + f0.fy.abs() + f0.mz.abs() + 1e-300;
+                        let f1 = lp.forces(&xi, n);
+                        let (f2, d2) = lp.forces_with_load_derivative(&xi, n);
+                        for f in [f1, f2] {
+                            assert!(
+                                close(f.fx, f0.fx, scale)
+                                    && close(f.fy, f0.fy, scale)
+                                    && close(f.mz, f0.mz, scale),
+                                "{law:?} {scaling:?} mu {mu} N {n}: {f:?} vs {f0:?}"
+                            );
+                        }
+                        let (pd, dc) = nom.at_load_with_derivative(n);
+                        match law.forces_with_load_derivative(&xi, n, mu, &pd, &dc) {
+                            Some((_, d0)) => {
+                                let d2 = d2.unwrap();
+                                let ds = d0.fx.abs() + d0.fy.abs() + d0.mz.abs() + 1e-300;
+                                assert!(
+                                    close(d2.fx, d0.fx, ds)
+                                        && close(d2.fy, d0.fy, ds)
+                                        && close(d2.mz, d0.mz, ds),
+                                    "{law:?} {scaling:?} mu {mu} N {n}: {d2:?} vs {d0:?}"
+                                );
+                            }
+                            None => assert!(d2.is_none()),
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]

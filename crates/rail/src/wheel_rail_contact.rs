@@ -33,7 +33,7 @@
 //! excursion (flange geometry) when a wheel runs on its flange only.
 
 use crate::creep::{
-    contact_work, creepages, ContactFrame, CreepLaw, CreepModel, Creepages, NominalPatch,
+    contact_work, creepages, ContactFrame, CreepModel, Creepages, LoadedPatch, NominalPatch,
 };
 use dycurv_multibody::{
     Algebraic, BodyLoads, ConstraintElement, ConstraintLayout, Dir, ElementSwitch, EvalCtx,
@@ -205,6 +205,10 @@ pub struct WheelRailContact {
     name: String,
     body: usize,
     p: WheelRailParams,
+    /// Tread and flange patches with their creep law and friction, prepared for the
+    /// normal-force iteration.
+    tread: LoadedPatch,
+    flange: LoadedPatch,
 }
 
 /// Index of each patch in the algebraic unknowns.
@@ -241,6 +245,8 @@ impl WheelRailContact {
         WheelRailContact {
             name: name.into(),
             body,
+            tread: LoadedPatch::new(params.tread_patch, params.creep, params.mu_tread),
+            flange: LoadedPatch::new(params.flange_patch, params.creep, params.mu_flange),
             p: params,
         }
     }
@@ -402,13 +408,8 @@ impl WheelRailContact {
     /// Contact force, moment and work of one patch at normal force `nk`.
     #[inline]
     fn patch_force(&self, p: &Patch, nk: f64) -> PatchOut {
-        let (patch, mu) = if p.flange {
-            (&self.p.flange_patch, self.p.mu_flange)
-        } else {
-            (&self.p.tread_patch, self.p.mu_tread)
-        };
-        let props = patch.at_load(nk);
-        let c = self.p.creep.forces(&p.xi, nk, mu, &props);
+        let law = if p.flange { &self.flange } else { &self.tread };
+        let c = law.forces(&p.xi, nk);
         let force = p.frame.normal * nk + p.frame.longitudinal * c.fx + p.frame.lateral * c.fy;
         let moment = p.frame.normal * c.mz;
         PatchOut {
@@ -515,21 +516,12 @@ impl WheelRailContact {
 
     /// Contact force, moment and work of one patch at normal force `nk`, with the derivatives
     /// of force and moment with respect to `nk`: analytic where the creep law provides them
-    /// ([`CreepModel::forces_with_load_derivative`]), otherwise a forward difference with
+    /// ([`LoadedPatch::forces_with_load_derivative`]), otherwise a forward difference with
     /// increment `1e-7` times the load scale.
     #[inline]
     fn patch_force_d(&self, p: &Patch, nk: f64) -> (PatchOut, Vector3<f64>, Vector3<f64>) {
-        let (patch, mu) = if p.flange {
-            (&self.p.flange_patch, self.p.mu_flange)
-        } else {
-            (&self.p.tread_patch, self.p.mu_tread)
-        };
-        let (props, dcoef) = patch.at_load_with_derivative(nk);
-        if let Some((c, dc)) = self
-            .p
-            .creep
-            .forces_with_load_derivative(&p.xi, nk, mu, &props, &dcoef)
-        {
+        let law = if p.flange { &self.flange } else { &self.tread };
+        if let (c, Some(dc)) = law.forces_with_load_derivative(&p.xi, nk) {
             let fr = &p.frame;
             let force = fr.normal * nk + fr.longitudinal * c.fx + fr.lateral * c.fy;
             let moment = fr.normal * c.mz;
@@ -561,23 +553,24 @@ impl WheelRailContact {
         slots: &[Slot; 4],
         d: &[(Vector3<f64>, Vector3<f64>); 4],
     ) -> [[f64; 4]; 4] {
-        let scale = self.p.load_scale;
+        let inv = 1.0 / self.p.load_scale;
         let mut j = [[0.0; 4]; 4];
         for c in 0..4 {
             let p = &patches[c];
             if !p.active {
-                j[c][c] = 1.0 / scale;
+                j[c][c] = inv;
                 continue;
             }
             let (df, dm) = d[c];
-            let dfz = df.z;
-            let dmx = p.rho.cross(&df).x + dm.x;
+            let dfz = df.z * inv;
+            let dmx = (p.rho.cross(&df).x + dm.x) * inv;
+            let dfy = df.y * inv;
             let side = if p.side == Side::Left { 0 } else { 1 };
             for i in 0..4 {
                 j[i][c] = match slots[i] {
-                    Slot::VerticalForce => dfz / scale,
-                    Slot::RollMoment => dmx / scale,
-                    Slot::Rail(s) if s == side => df.y / scale,
+                    Slot::VerticalForce => dfz,
+                    Slot::RollMoment => dmx,
+                    Slot::Rail(s) if s == side => dfy,
                     _ => 0.0,
                 };
             }
@@ -585,8 +578,39 @@ impl WheelRailContact {
         j
     }
 
-    /// Solve the normal forces by Newton's method from `start`, the Jacobian formed with the
-    /// residuals at every iterate. Converged when every scaled residual is below 1e-13.
+    /// Patch results at normal forces `n`, with the force and moment derivatives when
+    /// `derivatives` is set (else those are left zero).
+    #[inline]
+    fn patch_results(
+        &self,
+        patches: &[Patch; 4],
+        n: &[f64; 4],
+        derivatives: bool,
+        out: &mut [PatchOut; 4],
+        d: &mut [(Vector3<f64>, Vector3<f64>); 4],
+    ) {
+        for k in 0..4 {
+            if patches[k].active {
+                if derivatives {
+                    let (o, df, dm) = self.patch_force_d(&patches[k], n[k]);
+                    out[k] = o;
+                    d[k] = (df, dm);
+                } else {
+                    out[k] = self.patch_force(&patches[k], n[k]);
+                }
+            }
+        }
+    }
+
+    /// Solve the normal forces by Newton's method from `start`. Converged when every scaled
+    /// residual is below 1e-13.
+    ///
+    /// The Jacobian is formed (from the patch-force derivatives) and factored at the start;
+    /// later iterates reuse it (chord steps, forces only) as long as each step reduces the
+    /// residual norm by at least the factor [`CHORD_CONTRACTION`], and form a new one where a
+    /// step contracted less. From a warm start the first step leaves a residual of about
+    /// 1e-12 and the chord step from there one at rounding level, so the forces need their
+    /// derivatives once per evaluation; from a cold start the iteration is full Newton.
     #[allow(clippy::too_many_arguments)]
     fn newton(
         &self,
@@ -599,16 +623,13 @@ impl WheelRailContact {
     ) -> Result<([f64; 4], [PatchOut; 4]), EvalError> {
         let slots = self.slots(mode, patches);
         let mut n = start;
+        let mut lu: Option<Lu4> = None;
+        let mut prev_norm = f64::INFINITY;
+        let mut out = [PatchOut::default(); 4];
+        let mut d = [(Vector3::zeros(), Vector3::zeros()); 4];
         for _iter in 0..40 {
-            let mut out = [PatchOut::default(); 4];
-            let mut d = [(Vector3::zeros(), Vector3::zeros()); 4];
-            for k in 0..4 {
-                if patches[k].active {
-                    let (o, df, dm) = self.patch_force_d(&patches[k], n[k]);
-                    out[k] = o;
-                    d[k] = (df, dm);
-                }
-            }
+            let fresh = lu.is_none();
+            self.patch_results(patches, &n, fresh, &mut out, &mut d);
             let r = self.assemble(ctx, own, patches, &slots, loads, &n, &out);
             let norm = r.iter().map(|v| v.abs()).fold(0.0, f64::max);
             if norm < 1e-13 {
@@ -617,14 +638,27 @@ impl WheelRailContact {
             if !norm.is_finite() {
                 break;
             }
-            let j = self.normal_force_jacobian(patches, &slots, &d);
-            let dn = solve4(j, r).ok_or_else(|| {
-                EvalError::Recoverable(format!(
-                    "{}: singular normal-force equations in mode {}",
-                    self.name,
-                    self.mode_name(mode)
-                ))
-            })?;
+            if !fresh && norm > CHORD_CONTRACTION * prev_norm {
+                // the chord step contracted too little: a new Jacobian at this iterate
+                self.patch_results(patches, &n, true, &mut out, &mut d);
+                lu = None;
+            }
+            let f = match lu {
+                Some(f) => f,
+                None => {
+                    let j = self.normal_force_jacobian(patches, &slots, &d);
+                    let f = Lu4::factor(j).ok_or_else(|| {
+                        EvalError::Recoverable(format!(
+                            "{}: singular normal-force equations in mode {}",
+                            self.name,
+                            self.mode_name(mode)
+                        ))
+                    })?;
+                    lu = Some(f);
+                    f
+                }
+            };
+            let dn = f.solve(r);
             for k in 0..4 {
                 n[k] -= dn[k];
             }
@@ -634,6 +668,7 @@ impl WheelRailContact {
                     self.name
                 )));
             }
+            prev_norm = norm;
         }
         Err(EvalError::Recoverable(format!(
             "{}: normal-force iteration did not converge in mode {}",
@@ -691,13 +726,84 @@ enum Slot {
     Zero,
 }
 
-/// Solve the 4x4 Newton system (LU with partial pivoting).
-fn solve4(a: [[f64; 4]; 4], b: [f64; 4]) -> Option<[f64; 4]> {
-    let m = nalgebra::Matrix4::from_fn(|i, j| a[i][j]);
-    let x = m.lu().solve(&nalgebra::Vector4::from(b))?;
-    x.iter()
-        .all(|v| v.is_finite())
-        .then(|| [x[0], x[1], x[2], x[3]])
+/// Smallest factor by which a chord step (Newton step with the Jacobian of an earlier
+/// iterate) must reduce the residual norm of the normal-force equations; a step that
+/// contracts less makes the next step form a new Jacobian.
+const CHORD_CONTRACTION: f64 = 1e-2;
+
+/// LU factors of a 4x4 matrix (Gaussian elimination with partial pivoting), for solves with
+/// several right-hand sides.
+#[derive(Debug, Clone, Copy)]
+struct Lu4 {
+    /// Unit lower triangle (below the diagonal) and upper triangle of the permuted matrix.
+    lu: [[f64; 4]; 4],
+    /// Row `i` of the factors is row `perm[i]` of the matrix.
+    perm: [usize; 4],
+    /// Reciprocals of the pivots.
+    inv_pivot: [f64; 4],
+}
+
+impl Lu4 {
+    /// Factors of `a`; `None` when a pivot is zero or not finite (singular matrix).
+    fn factor(mut a: [[f64; 4]; 4]) -> Option<Self> {
+        let mut perm = [0, 1, 2, 3];
+        let mut inv_pivot = [0.0; 4];
+        for k in 0..4 {
+            let mut p = k;
+            let mut best = a[k][k].abs();
+            for (i, row) in a.iter().enumerate().skip(k + 1) {
+                if row[k].abs() > best {
+                    best = row[k].abs();
+                    p = i;
+                }
+            }
+            if !(best > 0.0 && best.is_finite()) {
+                return None;
+            }
+            a.swap(p, k);
+            perm.swap(p, k);
+            let inv = 1.0 / a[k][k];
+            inv_pivot[k] = inv;
+            let pivot_row = a[k];
+            for row in a.iter_mut().skip(k + 1) {
+                let l = row[k] * inv;
+                row[k] = l;
+                if l != 0.0 {
+                    for j in k + 1..4 {
+                        row[j] -= l * pivot_row[j];
+                    }
+                }
+            }
+        }
+        Some(Lu4 {
+            lu: a,
+            perm,
+            inv_pivot,
+        })
+    }
+
+    /// Solution of `a x = b`.
+    fn solve(&self, b: [f64; 4]) -> [f64; 4] {
+        let a = &self.lu;
+        let mut y = [
+            b[self.perm[0]],
+            b[self.perm[1]],
+            b[self.perm[2]],
+            b[self.perm[3]],
+        ];
+        for i in 1..4 {
+            for j in 0..i {
+                y[i] -= a[i][j] * y[j];
+            }
+        }
+        for i in (0..4).rev() {
+            for j in i + 1..4 {
+                y[i] -= a[i][j] * y[j];
+            }
+            y[i] *= self.inv_pivot[i];
+        }
+        y
+    }
 }
 
 /// Per-wheel output channels, in the order `reactions` writes them (nine per wheel, left wheel
@@ -1151,5 +1257,38 @@ fn geometry_mode(flange_only: Option<Side>) -> crate::contact_geometry::ContactM
         None => ContactMode::Tread,
         Some(Side::Left) => ContactMode::LeftFlange,
         Some(Side::Right) => ContactMode::RightFlange,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Lu4;
+
+    /// The factors solve a system that needs row exchanges (zero leading entry) to rounding:
+    /// the residual `A x - b` of the solution is at rounding level, and a singular matrix is
+    /// refused.
+    #[test]
+    fn lu4_solves_with_pivoting_and_refuses_singular() {
+        let a = [
+            [0.0, 2.0, 1.0, 0.0],
+            [3.0, 1.0, 0.0, 1.0],
+            [1.0, 0.0, 4.0, 2.0],
+            [0.0, 1.0, 1.0, 5.0],
+        ];
+        let b = [1.0, -2.0, 0.5, 3.0];
+        let x = Lu4::factor(a).unwrap().solve(b);
+        for i in 0..4 {
+            let ax: f64 = (0..4).map(|j| a[i][j] * x[j]).sum();
+            assert!((ax - b[i]).abs() < 1e-14, "row {i}: {ax} vs {}", b[i]);
+        }
+        let mut s = a;
+        s[3] = [3.0, 3.0, 1.0, 1.0]; // row 0 + row 1
+        assert!(
+            Lu4::factor(s).is_none() || {
+                // rounding may leave a tiny pivot instead of zero; then the solution is huge
+                let x = Lu4::factor(s).unwrap().solve(b);
+                x.iter().any(|v| v.abs() > 1e12)
+            }
+        );
     }
 }
