@@ -955,24 +955,30 @@ mod tests {
         }
     }
 
-    /// A lateral spring `K` to the ground with preload `p` (force on the mass at zero
-    /// deflection), optionally a bump stop of clearance `gap` and stiffness `k2`.
-    fn spring_system(p: f64, stop: Option<(f64, f64)>) -> MbsSystem {
-        let mut b = builder();
+    /// Adds the lateral spring `K` from the ground to the mass, with damping `c` (N s/m) and
+    /// preload `p` (N).
+    fn add_spring(b: &mut ModelBuilder, c: f64, p: f64) {
         let s = SpringDamper::new(
             &SpringDamperDef {
                 name: "spring".into(),
                 from: marker("ground"),
                 to: marker("m"),
                 k: [0.0, K, 0.0],
-                c: [0.0, 10.0, 0.0],
+                c: [0.0, c, 0.0],
                 preload: [0.0, p, 0.0],
                 d0: [0.0; 3],
             },
-            &b,
+            b,
         )
         .unwrap();
         b.add_force(Box::new(s));
+    }
+
+    /// A lateral spring `K` to the ground with preload `p` (force on the mass at zero
+    /// deflection), optionally a bump stop of clearance `gap` and stiffness `k2`.
+    fn spring_system(p: f64, stop: Option<(f64, f64)>) -> MbsSystem {
+        let mut b = builder();
+        add_spring(&mut b, 10.0, p);
         if let Some((gap, k2)) = stop {
             let e = BumpStop::new(
                 &BumpStopDef {
@@ -1114,20 +1120,7 @@ mod tests {
     #[test]
     fn inconsistent_modes_are_reported_as_a_cycle_naming_the_guards() {
         let mut b = builder();
-        let s = SpringDamper::new(
-            &SpringDamperDef {
-                name: "spring".into(),
-                from: marker("ground"),
-                to: marker("m"),
-                k: [0.0, K, 0.0],
-                c: [0.0; 3],
-                preload: [0.0; 3],
-                d0: [0.0; 3],
-            },
-            &b,
-        )
-        .unwrap();
-        b.add_force(Box::new(s));
+        add_spring(&mut b, 0.0, 0.0);
         b.add_force(Box::new(Contrary));
         let mut sys = MbsSystem::new(b.build().unwrap(), JacobianMode::Dense);
         let x0 = vec![0.0; 2];
