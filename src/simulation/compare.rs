@@ -70,7 +70,7 @@ use dycurv_multibody::linear::linearise;
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{JacobianMode, MbsSystem, Path as _};
 use dycurv_rail::track::{Section, Track};
-use dycurv_rail::vehicle::{self, BuildOptions, SecondaryYawDef};
+use dycurv_rail::vehicle::{self, SecondaryYawDef};
 use dycurv_solvers::{SimResult, StepSchedule};
 use serde::Serialize;
 use serde_json::json;
@@ -398,25 +398,12 @@ fn build_system(
     scn: &scenario::Scenario,
     locate_friction_kinks: bool,
 ) -> Result<(MbsSystem, Vec<f64>, Arc<Track>), CliError> {
-    let def = vehicle::load(vehicle_path).map_err(input_err)?;
-    let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
-    let track = Arc::new(Track::new(scn.track.clone()).map_err(input_err)?);
-    let stations = vehicle::wheelset_stations(&def, vehicle_path).map_err(input_err)?;
-    let lead = stations.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let s0 = scn.lead_start - lead;
-    let speed = dycurv_multibody::SpeedProfile::Constant(scn.speed);
-    let (model, parts) = vehicle::build(
-        &def,
-        vehicle_path,
-        geometry,
-        track.clone(),
-        speed,
-        s0,
-        BuildOptions {
-            locate_friction_kinks,
-        },
-    )
-    .map_err(input_err)?;
+    let super::BuiltVehicle {
+        model,
+        parts,
+        track,
+        ..
+    } = super::build_vehicle(vehicle_path, scn, locate_friction_kinks)?;
     let x0 = vehicle::centred_state(&model, &parts, scn.speed);
     let mut sys = MbsSystem::new(model, JacobianMode::Dense);
     sys.model_mut()

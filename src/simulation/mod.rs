@@ -120,6 +120,77 @@ pub struct PreparedRun {
     wheelset_stations: Vec<f64>,
 }
 
+/// A vehicle model placed on a scenario's track, before any solver set-up.
+pub struct BuiltVehicle {
+    /// The vehicle definition.
+    pub def: VehicleDef,
+    /// Indices of its parts.
+    pub parts: VehicleParts,
+    /// The model.
+    pub model: Model,
+    /// The designed track.
+    pub track: Arc<Track>,
+    /// Station of each wheelset relative to the carbody (m).
+    pub wheelset_stations: Vec<f64>,
+    /// Arc length of the carbody centre at t = 0 (m).
+    pub s0: f64,
+}
+
+/// Load a vehicle and place it on the scenario's track, its leading wheelset at the
+/// scenario's start. The bodies' frames follow the designed track plus its irregularities
+/// ([`IrregularTrack`]; the cross-level turns into roll over the wheelset's centred contact
+/// distance). `locate_friction_kinks`: see [`BuildOptions`].
+pub fn build_vehicle(
+    vehicle_path: &Path,
+    scn: &Scenario,
+    locate_friction_kinks: bool,
+) -> Result<BuiltVehicle, CliError> {
+    let def = vehicle::load(vehicle_path).map_err(input_err)?;
+    let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
+    let track_err = |field: &str, message: String| CliError::Model {
+        path: Some(scn.path.clone()),
+        line: None,
+        field: field.into(),
+        message,
+    };
+    let track =
+        Arc::new(Track::new(scn.track.clone()).map_err(|e| track_err("track", e.to_string()))?);
+    // the carbody centre starts where the leading wheelset is ahead of it by its station
+    let wheelset_stations = vehicle::wheelset_stations(&def, vehicle_path).map_err(input_err)?;
+    let lead = wheelset_stations
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let s0 = scn.lead_start - lead;
+    let speed = dycurv_multibody::SpeedProfile::Constant(scn.speed);
+    let path: Arc<dyn dycurv_multibody::Path> = if track.has_irregularities() {
+        let half = geometry
+            .tread(dycurv_rail::wheel_rail_contact::Side::Left, 0.0)
+            .map_err(|e| CliError::Internal(format!("centred contact point: {e:?}")))?
+            .y
+            .abs();
+        Arc::new(
+            IrregularTrack::new(track.clone(), half)
+                .map_err(|m| track_err("track.cross_level", m))?,
+        )
+    } else {
+        track.clone()
+    };
+    let opts = BuildOptions {
+        locate_friction_kinks,
+    };
+    let (model, parts) =
+        vehicle::build(&def, vehicle_path, geometry, path, speed, s0, opts).map_err(input_err)?;
+    Ok(BuiltVehicle {
+        def,
+        parts,
+        model,
+        track,
+        wheelset_stations,
+        s0,
+    })
+}
+
 /// Build one vehicle on one scenario for one solver (loading, contact geometry, track, model,
 /// initial state and modes, solver options); `rtol` overrides the scenario's.
 pub fn prepare(
@@ -128,46 +199,14 @@ pub fn prepare(
     solver: SolverChoice,
     rtol: Option<f64>,
 ) -> Result<PreparedRun, CliError> {
-    let def = vehicle::load(vehicle_path).map_err(input_err)?;
-    let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
-    let track = Arc::new(Track::new(scn.track.clone()).map_err(|e| CliError::Model {
-        path: Some(scn.path.clone()),
-        line: None,
-        field: "track".into(),
-        message: e.to_string(),
-    })?);
-    // the carbody centre starts where the leading wheelset is ahead of it by its station
-    let wheelset_stations = vehicle::wheelset_stations(&def, vehicle_path).map_err(input_err)?;
-    let lead = wheelset_stations
-        .iter()
-        .cloned()
-        .fold(f64::NEG_INFINITY, f64::max);
-    let s0 = scn.lead_start - lead;
-    let opts = BuildOptions {
-        locate_friction_kinks: solver != SolverChoice::Rk4,
-    };
-    let speed = dycurv_multibody::SpeedProfile::Constant(scn.speed);
-    // the path the bodies' frames follow: the designed track, plus its irregularities (the
-    // cross-level turns into roll over the wheelset's centred contact distance)
-    let path: Arc<dyn dycurv_multibody::Path> = if track.has_irregularities() {
-        let half = geometry
-            .tread(dycurv_rail::wheel_rail_contact::Side::Left, 0.0)
-            .map_err(|e| CliError::Internal(format!("centred contact point: {e:?}")))?
-            .y
-            .abs();
-        Arc::new(
-            IrregularTrack::new(track.clone(), half).map_err(|message| CliError::Model {
-                path: Some(scn.path.clone()),
-                line: None,
-                field: "track.cross_level".into(),
-                message,
-            })?,
-        )
-    } else {
-        track.clone()
-    };
-    let (model, parts) =
-        vehicle::build(&def, vehicle_path, geometry, path, speed, s0, opts).map_err(input_err)?;
+    let BuiltVehicle {
+        def,
+        parts,
+        model,
+        track,
+        wheelset_stations,
+        s0,
+    } = build_vehicle(vehicle_path, &scn, solver != SolverChoice::Rk4)?;
     let x0 = vehicle::centred_state(&model, &parts, scn.speed);
     let state_names = model.state_names()[..model.ode_len()].to_vec();
     let channel_names: Vec<String> = model
