@@ -633,10 +633,12 @@ impl LoadedPatch {
         }
         let fmax = self.mu * n;
         let inv_fmax = self.inv_mu * inv_n;
-        let r = lin.resultant();
-        // 1/|F'| and d|F'|/dN (zero where the unsaturated resultant vanishes)
-        let (inv_r, dr) = if r > 0.0 {
-            let inv_r = 1.0 / r;
+        let q = lin.fx * lin.fx + lin.fy * lin.fy;
+        let r = q.sqrt();
+        // 1/|F'| = |F'| / |F'|^2 (the division runs alongside the square root) and d|F'|/dN
+        // (zero where the unsaturated resultant vanishes)
+        let (inv_r, dr) = if q > 0.0 {
+            let inv_r = r * (1.0 / q);
             (inv_r, (lin.fx * dlin.fx + lin.fy * dlin.fy) * inv_r)
         } else {
             (0.0, 0.0)

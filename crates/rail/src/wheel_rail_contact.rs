@@ -32,9 +32,7 @@
 //! past the flange clearance) with tread contact on both wheels, and the flanging wheel's
 //! excursion (flange geometry) when a wheel runs on its flange only.
 
-use crate::creep::{
-    contact_work, creepages, ContactFrame, CreepModel, Creepages, LoadedPatch, NominalPatch,
-};
+use crate::creep::{contact_work, ContactFrame, CreepModel, Creepages, LoadedPatch, NominalPatch};
 use dycurv_multibody::{
     Algebraic, BodyLoads, ConstraintElement, ConstraintLayout, Dir, ElementSwitch, EvalCtx,
     OutputChannel, Quantity,
@@ -229,6 +227,24 @@ struct Patch {
     xi: Creepages,
 }
 
+/// A patch slot before [`WheelRailContact::patches`] fills it.
+const PATCH_NONE: Patch = Patch {
+    active: false,
+    side: Side::Left,
+    flange: false,
+    frame: ContactFrame {
+        longitudinal: Vector3::new(1.0, 0.0, 0.0),
+        lateral: Vector3::new(0.0, 1.0, 0.0),
+        normal: Vector3::new(0.0, 0.0, 1.0),
+    },
+    rho: Vector3::new(0.0, 0.0, 0.0),
+    xi: Creepages {
+        xi_x: 0.0,
+        xi_y: 0.0,
+        xi_sp: 0.0,
+    },
+};
+
 /// Per-patch results.
 #[derive(Debug, Clone, Copy, Default)]
 struct PatchOut {
@@ -299,7 +315,13 @@ impl WheelRailContact {
     }
 
     /// Set up the active patches (geometry, frames, relative velocities).
-    fn patches(&self, ctx: &EvalCtx<'_>, mode: u32, own: &[f64]) -> Result<[Patch; 4], EvalError> {
+    fn patches(
+        &self,
+        ctx: &EvalCtx<'_>,
+        mode: u32,
+        own: &[f64],
+        out: &mut [Patch; 4],
+    ) -> Result<(), EvalError> {
         let b = &ctx.bodies[self.body];
         let (ml, mr) = wheel_modes(mode);
         let (el, er) = self.excursions(ctx, own);
@@ -307,6 +329,16 @@ impl WheelRailContact {
         let psi = b.q[5];
         let f = &b.frame;
         let v = ctx.speed;
+        // creepages as `creep::creepages` (reference speed `max(V, 1 mm/s)`), with the
+        // reciprocal speed formed once for the four patches
+        let v_ref = v.max(1e-3);
+        if !v_ref.is_finite() {
+            return Err(EvalError::Fatal(format!(
+                "{}: reference speed {v} is not finite",
+                self.name
+            )));
+        }
+        let inv_v = 1.0 / v_ref;
         // absolute angular velocity of the wheelset (track-frame components), spin about the
         // yawed and rolled axle a = (-psi, 1, phi)
         let om = b.spin;
@@ -322,14 +354,6 @@ impl WheelRailContact {
             b.v[1] - v * f.bank_ds * h_cg,
             b.v[2] + v * f.bank_ds * (b.q[1] - f.bank_axis_y),
         );
-        let mut out = [Patch {
-            active: false,
-            side: Side::Left,
-            flange: false,
-            frame: ContactFrame::rotated_about_x(0.0),
-            rho: Vector3::zeros(),
-            xi: Creepages::default(),
-        }; 4];
         for (k, (side, flange)) in [
             (Side::Left, false),
             (Side::Left, true),
@@ -350,6 +374,7 @@ impl WheelRailContact {
                 WheelMode::Flange => flange,
             };
             if !active {
+                out[k].active = false;
                 out[k].side = side;
                 out[k].flange = flange;
                 continue;
@@ -379,8 +404,11 @@ impl WheelRailContact {
             let dx = g.z * psi * n.y / n.z;
             let rho = Vector3::new(-psi * g.y + dx, g.y, g.z);
             let v_rel = v_cg + w_abs.cross(&rho);
-            let xi = creepages(&v_rel, &w_abs, &frame, v.max(1e-3))
-                .map_err(|e| EvalError::Fatal(format!("{}: {e}", self.name)))?;
+            let xi = Creepages {
+                xi_x: v_rel.dot(&frame.longitudinal) * inv_v,
+                xi_y: v_rel.dot(&frame.lateral) * inv_v,
+                xi_sp: w_abs.dot(&frame.normal) * inv_v,
+            };
             out[k] = Patch {
                 active,
                 side,
@@ -390,7 +418,7 @@ impl WheelRailContact {
                 xi,
             };
         }
-        Ok(out)
+        Ok(())
     }
 
     /// Contact forces of the active patches for given normal forces `n`.
@@ -619,28 +647,27 @@ impl WheelRailContact {
         own: &[f64],
         patches: &[Patch; 4],
         loads: &BodyLoads,
-        start: [f64; 4],
-    ) -> Result<([f64; 4], [PatchOut; 4]), EvalError> {
+        n: &mut [f64; 4],
+        out: &mut [PatchOut; 4],
+    ) -> Result<(), EvalError> {
         let slots = self.slots(mode, patches);
-        let mut n = start;
         let mut lu: Option<Lu4> = None;
         let mut prev_norm = f64::INFINITY;
-        let mut out = [PatchOut::default(); 4];
         let mut d = [(Vector3::zeros(), Vector3::zeros()); 4];
         for _iter in 0..40 {
             let fresh = lu.is_none();
-            self.patch_results(patches, &n, fresh, &mut out, &mut d);
-            let r = self.assemble(ctx, own, patches, &slots, loads, &n, &out);
+            self.patch_results(patches, n, fresh, out, &mut d);
+            let r = self.assemble(ctx, own, patches, &slots, loads, n, out);
             let norm = r.iter().map(|v| v.abs()).fold(0.0, f64::max);
             if norm < 1e-13 {
-                return Ok((n, out));
+                return Ok(());
             }
             if !norm.is_finite() {
                 break;
             }
             if !fresh && norm > CHORD_CONTRACTION * prev_norm {
                 // the chord step contracted too little: a new Jacobian at this iterate
-                self.patch_results(patches, &n, true, &mut out, &mut d);
+                self.patch_results(patches, n, true, out, &mut d);
                 lu = None;
             }
             let f = match lu {
@@ -692,22 +719,21 @@ impl WheelRailContact {
         patches: &[Patch; 4],
         loads: &BodyLoads,
         previous: &[f64],
-    ) -> Result<([f64; 4], [PatchOut; 4]), EvalError> {
+        n: &mut [f64; 4],
+        out: &mut [PatchOut; 4],
+    ) -> Result<(), EvalError> {
         let warm = previous.len() == 4
             && (0..4).all(|k| !patches[k].active || (previous[k].is_finite() && previous[k] > 0.0));
         if warm {
-            let mut start = [0.0; 4];
             for k in 0..4 {
-                if patches[k].active {
-                    start[k] = previous[k];
-                }
+                n[k] = if patches[k].active { previous[k] } else { 0.0 };
             }
-            if let Ok(r) = self.newton(ctx, mode, own, patches, loads, start) {
-                return Ok(r);
+            if self.newton(ctx, mode, own, patches, loads, n, out).is_ok() {
+                return Ok(());
             }
         }
-        let cold = self.initial_guess(patches, loads);
-        self.newton(ctx, mode, own, patches, loads, cold)
+        *n = self.initial_guess(patches, loads);
+        self.newton(ctx, mode, own, patches, loads, n, out)
     }
 }
 
@@ -883,22 +909,23 @@ impl ConstraintElement for WheelRailContact {
         switches: Option<&mut [f64]>,
         outputs: Option<&mut [f64]>,
     ) -> Result<(), EvalError> {
-        let patches = self.patches(ctx, mode, own)?;
-        let lb = loads[self.body];
-        let (n, out) = match alg {
+        let mut patches = [PATCH_NONE; 4];
+        self.patches(ctx, mode, own, &mut patches)?;
+        let lb = &loads[self.body];
+        let mut n = [0.0; 4];
+        let mut out = [PatchOut::default(); 4];
+        match alg {
             Algebraic::Solve(sol) => {
-                let (n, out) = self.solve(ctx, mode, own, &patches, &lb, sol)?;
+                self.solve(ctx, mode, own, &patches, lb, sol, &mut n, &mut out)?;
                 sol.copy_from_slice(&n);
-                (n, out)
             }
             Algebraic::Given { values, residual } => {
-                let n = [values[0], values[1], values[2], values[3]];
+                n.copy_from_slice(values);
                 let mut r = [0.0; 4];
-                let out = self.residuals(ctx, mode, own, &patches, &lb, &n, &mut r);
+                out = self.residuals(ctx, mode, own, &patches, lb, &n, &mut r);
                 residual.copy_from_slice(&r);
-                (n, out)
             }
-        };
+        }
         let b = &ctx.bodies[self.body];
         let axle = Vector3::new(-b.q[5], 1.0, b.q[3]);
         let mut fy = 0.0;
