@@ -9,7 +9,8 @@
 //! entry: steps, function evaluations (the solver's own and the model's, the latter including
 //! those of the model's difference-quotient Jacobians), Jacobian evaluations, events, the
 //! solve's wall time, and the peak flanging-wheel lateral force with its error against a
-//! tight-tolerance CVODE reference (`rtol = 1e-9`). The whole-run benchmarks time the solve
+//! tight-tolerance CVODE reference (`rtol = 1e-9`). With `DYCURV_RHS_CPU=<calls>` the
+//! right-hand sides are also timed by thread CPU time (printed before criterion's runs). The whole-run benchmarks time the solve
 //! alone (model built outside the timing) and, separately, the whole `simulate` call
 //! (loading, contact geometry, build, solve and the output replay).
 
@@ -77,8 +78,74 @@ fn settled_car() -> (Model, Vec<f64>, f64, Vec<Sample>) {
     (sys.into_model(), r.final_state, 6.0, samples)
 }
 
+/// CPU time this thread has run (ns), from `/proc/thread-self/schedstat` (Linux); `None`
+/// elsewhere.
+fn thread_cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// With `DYCURV_RHS_CPU=<calls>` set: time `<calls>` right-hand sides at the same state and
+/// as many at a changing state by the thread's CPU time instead of wall time, and print the
+/// time per call (on a shared machine CPU time is not inflated by other processes' use of
+/// the cores; it still includes their cache pollution). Best of five rounds.
+fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample]) {
+    let Some(calls) = std::env::var("DYCURV_RHS_CPU")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+    else {
+        return;
+    };
+    let mut dx = vec![0.0; m.ode_len()];
+    let mut alg = vec![0.0; m.n_alg()];
+    let mut eval = |m: &mut Model, t: f64, x: &[f64]| {
+        m.evaluate(
+            black_box(t),
+            black_box(x),
+            None,
+            EvalOut {
+                deriv: &mut dx,
+                alg: &mut alg,
+                switches: None,
+                outputs: None,
+            },
+        )
+        .unwrap();
+    };
+    for changing in [false, true] {
+        let mut best = f64::INFINITY;
+        for _ in 0..5 {
+            let (mut k, t0) = (0, thread_cpu_ns().unwrap_or(0));
+            for _ in 0..calls {
+                if changing {
+                    k = (k + 1) % samples.len();
+                    eval(m, samples[k].0, &samples[k].1);
+                } else {
+                    eval(m, t, x);
+                }
+            }
+            let dt = thread_cpu_ns().unwrap_or(0).saturating_sub(t0) as f64 / calls as f64;
+            best = best.min(dt);
+        }
+        println!(
+            "rhs CPU time per call ({}): {:.0} ns",
+            if changing {
+                "state and time changing"
+            } else {
+                "same state"
+            },
+            best
+        );
+    }
+}
+
 fn bench_model(c: &mut Criterion) {
     let (mut m, x, t, samples) = settled_car();
+    rhs_cpu_time(&mut m, &x, t, &samples);
     let n = m.ode_len();
     let mut dx = vec![0.0; n];
     let mut alg = vec![0.0; m.n_alg()];
