@@ -32,7 +32,9 @@
 //! past the flange clearance) with tread contact on both wheels, and the flanging wheel's
 //! excursion (flange geometry) when a wheel runs on its flange only.
 
-use crate::creep::{contact_work, ContactFrame, CreepModel, Creepages, LoadedPatch, NominalPatch};
+use crate::creep::{
+    contact_work, ContactFrame, CreepForces, CreepModel, Creepages, LoadedPatch, NominalPatch,
+};
 use dycurv_multibody::{
     Algebraic, BodyLoads, ConstraintElement, ConstraintLayout, Dir, ElementSwitch, EvalCtx,
     OutputChannel, Quantity,
@@ -245,12 +247,32 @@ const PATCH_NONE: Patch = Patch {
     },
 };
 
-/// Per-patch results.
+/// Per-patch results: the contact force on the wheel (track frame) and the patch-frame creep
+/// forces it contains (the spin moment acts about the patch normal).
 #[derive(Debug, Clone, Copy, Default)]
 struct PatchOut {
     force: Vector3<f64>,
-    moment: Vector3<f64>,
-    work: f64,
+    creep: CreepForces,
+}
+
+impl PatchOut {
+    /// Spin moment on the wheel, track frame.
+    #[inline]
+    fn moment(&self, p: &Patch) -> Vector3<f64> {
+        p.frame.normal * self.creep.mz
+    }
+}
+
+/// Contact force on the wheel in the track frame from normal force `nk` and the patch-frame
+/// creep forces `c`: `k_C nk + i_C Fx + j_C Fy` with `i_C = (1, 0, 0)`,
+/// `j_C = (0, cos, sin)`, `k_C = (0, -sin, cos)` ([`ContactFrame::rotated_about_x`]).
+#[inline]
+fn patch_frame_force(fr: &ContactFrame, nk: f64, c: &CreepForces) -> Vector3<f64> {
+    Vector3::new(
+        c.fx,
+        fr.normal.y * nk + fr.lateral.y * c.fy,
+        fr.normal.z * nk + fr.lateral.z * c.fy,
+    )
 }
 
 impl WheelRailContact {
@@ -433,17 +455,14 @@ impl WheelRailContact {
         out
     }
 
-    /// Contact force, moment and work of one patch at normal force `nk`.
+    /// Contact force and creep forces of one patch at normal force `nk`.
     #[inline]
     fn patch_force(&self, p: &Patch, nk: f64) -> PatchOut {
         let law = if p.flange { &self.flange } else { &self.tread };
         let c = law.forces(&p.xi, nk);
-        let force = p.frame.normal * nk + p.frame.longitudinal * c.fx + p.frame.lateral * c.fy;
-        let moment = p.frame.normal * c.mz;
         PatchOut {
-            force,
-            moment,
-            work: contact_work(&c, &p.xi),
+            force: patch_frame_force(&p.frame, nk, &c),
+            creep: c,
         }
     }
 
@@ -488,7 +507,8 @@ impl WheelRailContact {
         for k in 0..4 {
             if patches[k].active {
                 fz += out[k].force.z;
-                mx += patches[k].rho.cross(&out[k].force).x + out[k].moment.x;
+                // the spin moment about the patch normal has no x component
+                mx += patches[k].rho.cross(&out[k].force).x;
                 fy[if patches[k].side == Side::Left { 0 } else { 1 }] += out[k].force.y;
             }
         }
@@ -551,15 +571,12 @@ impl WheelRailContact {
         let law = if p.flange { &self.flange } else { &self.tread };
         if let (c, Some(dc)) = law.forces_with_load_derivative(&p.xi, nk) {
             let fr = &p.frame;
-            let force = fr.normal * nk + fr.longitudinal * c.fx + fr.lateral * c.fy;
-            let moment = fr.normal * c.mz;
-            let dforce = fr.normal + fr.longitudinal * dc.fx + fr.lateral * dc.fy;
-            let dmoment = fr.normal * dc.mz;
             let out = PatchOut {
-                force,
-                moment,
-                work: contact_work(&c, &p.xi),
+                force: patch_frame_force(fr, nk, &c),
+                creep: c,
             };
+            let dforce = patch_frame_force(fr, 1.0, &dc);
+            let dmoment = fr.normal * dc.mz;
             return (out, dforce, dmoment);
         }
         let out = self.patch_force(p, nk);
@@ -568,7 +585,7 @@ impl WheelRailContact {
         (
             out,
             (op.force - out.force) / h,
-            (op.moment - out.moment) / h,
+            (op.moment(p) - out.moment(p)) / h,
         )
     }
 
@@ -591,7 +608,7 @@ impl WheelRailContact {
             }
             let (df, dm) = d[c];
             let dfz = df.z * inv;
-            let dmx = (p.rho.cross(&df).x + dm.x) * inv;
+            let dmx = (p.rho.cross(&df).x + dm.x) * inv; // dm.x = 0 for the analytic laws
             let dfy = df.y * inv;
             let side = if p.side == Side::Left { 0 } else { 1 };
             for i in 0..4 {
@@ -936,7 +953,7 @@ impl ConstraintElement for WheelRailContact {
             if !patches[k].active {
                 continue;
             }
-            let m = patches[k].rho.cross(&out[k].force) + out[k].moment;
+            let m = patches[k].rho.cross(&out[k].force) + out[k].moment(&patches[k]);
             fy += out[k].force.y;
             mz += m.z;
             my += m.dot(&axle);
@@ -991,9 +1008,13 @@ impl ConstraintElement for WheelRailContact {
                 o[base + 3] = n[fl];
                 o[base + 4] = if vert.abs() > 0.0 { lat / vert } else { 0.0 };
                 o[base + 5] = [ml, mr][i].code() as f64;
-                o[base + 6] = -out[t].work;
-                o[base + 7] = -out[fl].work;
-                o[base + 8] = -(out[t].work + out[fl].work);
+                let (wt, wf) = (
+                    contact_work(&out[t].creep, &patches[t].xi),
+                    contact_work(&out[fl].creep, &patches[fl].xi),
+                );
+                o[base + 6] = -wt;
+                o[base + 7] = -wf;
+                o[base + 8] = -(wt + wf);
             }
             let (el, er) = self.excursions(ctx, own);
             o[2 * WHEEL_OUTPUTS.len()] = el;
