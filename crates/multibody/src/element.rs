@@ -199,11 +199,18 @@ impl EvalCtx<'_> {
     /// frame of body `frame`.
     #[inline]
     pub fn marker_in(&self, m: &Marker, frame: usize) -> (Vector3<f64>, Vector3<f64>) {
-        let (p, v) = self.marker_local(m);
         if m.body == frame {
-            return (p, v);
+            return self.marker_local(m);
         }
-        let rf = self.rel(frame, m.body);
+        self.marker_in_rel(m, &self.rel(frame, m.body))
+    }
+
+    /// [`EvalCtx::marker_in`] for a marker on another body than `frame`, with
+    /// `rf = self.rel(frame, m.body)` already formed (an element applying a force at the
+    /// same marker reuses it in [`apply_force_rel`]).
+    #[inline]
+    pub fn marker_in_rel(&self, m: &Marker, rf: &RelFrame) -> (Vector3<f64>, Vector3<f64>) {
+        let (p, v) = self.marker_local(m);
         let pr = rf.rotate(p);
         let pos = Vector3::new(rf.dx, rf.dy, 0.0) + pr;
         let vel = Vector3::new(0.0, rf.dy_dot, 0.0) + rf.rotation_rate(p, pr) + rf.rotate(v);
@@ -270,6 +277,30 @@ pub fn apply_force(
         f
     } else {
         ctx.rel(frame, m.body).rotate_back(f)
+    };
+    let r = Vector3::new(m.pos[0], m.pos[1], m.pos[2]);
+    let mo = r.cross(&fl);
+    let l = &mut loads[m.body].f;
+    l[0] += fl.x;
+    l[1] += fl.y;
+    l[2] += fl.z;
+    l[3] += mo.x;
+    l[4] += mo.y;
+    l[5] += mo.z;
+}
+
+/// [`apply_force`] with the relative frame `rf = ctx.rel(frame, m.body)` already formed, or
+/// `None` when the marker's body is `frame`.
+#[inline]
+pub fn apply_force_rel(
+    loads: &mut [BodyLoads],
+    m: &Marker,
+    rf: Option<&RelFrame>,
+    f: Vector3<f64>,
+) {
+    let fl = match rf {
+        None => f,
+        Some(rf) => rf.rotate_back(f),
     };
     let r = Vector3::new(m.pos[0], m.pos[1], m.pos[2]);
     let mo = r.cross(&fl);

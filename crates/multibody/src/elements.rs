@@ -7,8 +7,8 @@
 
 use crate::body::{Dir, Marker, MarkerDef};
 use crate::element::{
-    apply_force, apply_moment, force_partials, moment_partials, BodyLoads, ElementSwitch, EvalCtx,
-    ForceElement, LoadPartial, OutputChannel, Quantity, Wrt,
+    apply_force, apply_force_rel, apply_moment, force_partials, moment_partials, BodyLoads,
+    ElementSwitch, EvalCtx, ForceElement, LoadPartial, OutputChannel, Quantity, RelFrame, Wrt,
 };
 use crate::error::ModelError;
 use crate::model::ModelBuilder;
@@ -156,15 +156,41 @@ impl SpringDamper {
         )
     }
 
+    /// Pose of the `to` marker's station frame in the `from` marker's (`None` on one body).
+    #[inline]
+    fn rel_frame(&self, ctx: &EvalCtx<'_>) -> Option<RelFrame> {
+        (self.b.body != self.a.body).then(|| ctx.rel(self.a.body, self.b.body))
+    }
+
     fn deflection(&self, ctx: &EvalCtx<'_>) -> (Vector3<f64>, Vector3<f64>) {
-        let f = self.a.body;
-        let (pa, va) = ctx.marker_in(&self.a, f);
-        let (pb, vb) = ctx.marker_in(&self.b, f);
-        (pb - pa - self.nominal, vb - va)
+        self.deflection_rel(ctx, self.rel_frame(ctx).as_ref())
     }
 
     fn force(&self, ctx: &EvalCtx<'_>) -> (Vector3<f64>, Vector3<f64>) {
-        let (d, dd) = self.deflection(ctx);
+        self.force_rel(ctx, self.rel_frame(ctx).as_ref())
+    }
+
+    /// Deflection and its rate with the stations' relative frame `rf` from
+    /// [`SpringDamper::rel_frame`].
+    #[inline]
+    fn deflection_rel(
+        &self,
+        ctx: &EvalCtx<'_>,
+        rf: Option<&RelFrame>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let (pa, va) = ctx.marker_local(&self.a);
+        let (pb, vb) = match rf {
+            None => ctx.marker_local(&self.b),
+            Some(rf) => ctx.marker_in_rel(&self.b, rf),
+        };
+        (pb - pa - self.nominal, vb - va)
+    }
+
+    /// Force on the `to` marker (frame of the `from` body) and the deflection, with `rf` from
+    /// [`SpringDamper::rel_frame`].
+    #[inline]
+    fn force_rel(&self, ctx: &EvalCtx<'_>, rf: Option<&RelFrame>) -> (Vector3<f64>, Vector3<f64>) {
+        let (d, dd) = self.deflection_rel(ctx, rf);
         let mut fo = Vector3::zeros();
         for i in 0..3 {
             fo[i] = self.preload[i] - self.k[i] * (d[i] - self.d0[i]) - self.c[i] * dd[i];
@@ -226,10 +252,11 @@ impl ForceElement for SpringDamper {
         _mode: u32,
         loads: &mut [BodyLoads],
     ) -> Result<(), EvalError> {
-        let (f, _) = self.force(ctx);
-        let fr = self.a.body;
-        apply_force(loads, ctx, &self.b, fr, f);
-        apply_force(loads, ctx, &self.a, fr, -f);
+        // the relative frame of the two stations, formed once for the deflection and the force
+        let rf = self.rel_frame(ctx);
+        let (f, _) = self.force_rel(ctx, rf.as_ref());
+        apply_force_rel(loads, &self.b, rf.as_ref(), f);
+        apply_force_rel(loads, &self.a, None, -f);
         Ok(())
     }
     fn outputs(&self) -> Vec<OutputChannel> {
