@@ -1023,14 +1023,17 @@ impl ConstraintElement for WheelRailContact {
         Ok(())
     }
 
+    /// Two-point contact where the net excursion is at (or beyond) the flange clearance,
+    /// within [`INITIAL_MODE_TOLERANCE`]: a state taken from a run in two-point contact holds
+    /// `e = y_fc` only to rounding, which may fall on either side.
     fn initial_mode(&self, ctx: &EvalCtx<'_>, own: &[f64]) -> u32 {
         let (el, er) = self.excursions(ctx, own);
         let l = match self.p.geometry.flange_clearance(Side::Left) {
-            Some(c) if el >= c => WheelMode::TwoPoint,
+            Some(c) if el >= c - INITIAL_MODE_TOLERANCE => WheelMode::TwoPoint,
             _ => WheelMode::Tread,
         };
         let r = match self.p.geometry.flange_clearance(Side::Right) {
-            Some(c) if -er >= c => WheelMode::TwoPoint,
+            Some(c) if -er >= c - INITIAL_MODE_TOLERANCE => WheelMode::TwoPoint,
             _ => WheelMode::Tread,
         };
         pack(l, r)
@@ -1158,6 +1161,11 @@ impl ConstraintElement for WheelRailContact {
         o
     }
 }
+
+/// Tolerance (m) with which [`ConstraintElement::initial_mode`] counts a net excursion as at
+/// the flange clearance: 0.1 nm, far above the rounding of a two-point state (about 1e-18 m)
+/// and below [`MODE_CHANGE_GAP`], so a wheel just released from its flange starts on its tread.
+pub const INITIAL_MODE_TOLERANCE: f64 = 1e-10;
 
 /// Offset (m) by which the rail is placed clear of the flange when two-point contact ends at
 /// zero flange force, or beyond the clearance when it turns into flange-only contact at zero
