@@ -23,7 +23,9 @@ use dycurv_rail::creep::{
 };
 use dycurv_rail::track::Track;
 use dycurv_rail::vehicle::{self, BuildOptions};
-use dycurv_solvers::{OdeModel, Options, Solver};
+use dycurv_solvers::{
+    EvalError, HybridModel, OdeModel, Options, Solver, StateMut, SwitchInfo, Transition,
+};
 use std::hint::black_box;
 use std::path::Path;
 use std::sync::Arc;
@@ -35,10 +37,70 @@ const SCENARIO: &str = "models/scenarios/curve-entry-10deg.ron";
 /// Time and ODE state of one sample.
 type Sample = (f64, Vec<f64>);
 
+/// Forwards everything to the car and records the `(t, x)` of every right-hand side the
+/// solver asks for (its own, not the model's difference-quotient columns).
+struct Recorder<'a> {
+    inner: &'a mut MbsSystem,
+    calls: Vec<Sample>,
+}
+
+impl OdeModel for Recorder<'_> {
+    fn ode_dim(&self) -> usize {
+        self.inner.ode_dim()
+    }
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), EvalError> {
+        self.calls.push((t, x.to_vec()));
+        self.inner.rhs(t, x, dx)
+    }
+    fn ode_jacobian(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        fx: &[f64],
+        jac: faer::MatMut<'_, f64>,
+    ) -> Result<bool, EvalError> {
+        self.inner.ode_jacobian(t, x, fx, jac)
+    }
+    fn ode_switches(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.inner.ode_switches(t, x, out)
+    }
+}
+
+impl HybridModel for Recorder<'_> {
+    fn num_switches(&self) -> usize {
+        self.inner.num_switches()
+    }
+    fn switch_info(&self, i: usize) -> SwitchInfo {
+        self.inner.switch_info(i)
+    }
+    fn mode_label(&self) -> String {
+        self.inner.mode_label()
+    }
+    fn transition(
+        &mut self,
+        t: f64,
+        fired: &[usize],
+        state: StateMut<'_>,
+    ) -> Result<Transition, EvalError> {
+        self.inner.transition(t, fired, state)
+    }
+    fn mode_class(&self) -> usize {
+        self.inner.mode_class()
+    }
+    fn stop_times(&self, t0: f64, t1: f64) -> Vec<f64> {
+        self.inner.stop_times(t0, t1)
+    }
+    fn jumps_at_stop_times(&self) -> bool {
+        self.inner.jumps_at_stop_times()
+    }
+}
+
 /// The car in the constant-radius curve, settled, with two-point contact at the flanging
-/// wheels (state taken from a CVODE run to t = 6 s), and the samples of that run's last
-/// 40 ms (5 ms apart), for evaluations at a changing state.
-fn settled_car() -> (Model, Vec<f64>, f64, Vec<Sample>) {
+/// wheels (state taken from a CVODE run to t = 6 s); the samples of that run's last 40 ms
+/// (5 ms apart), for evaluations at a changing state; and the `(t, x)` of every right-hand
+/// side CVODE asks for while it continues the run to t = 7 s (no mode change there), for
+/// evaluations in the order an integrator makes them.
+fn settled_car() -> (Model, Vec<f64>, f64, Vec<Sample>, Vec<Sample>) {
     let p = Path::new(MODEL);
     let scn = scenario::load(Path::new(SCENARIO)).unwrap();
     let def = vehicle::load(p).unwrap();
@@ -75,7 +137,15 @@ fn settled_car() -> (Model, Vec<f64>, f64, Vec<Sample>) {
         .map(|(t, x)| (t, x[..n].to_vec()))
         .collect();
     assert!(samples.len() >= 8);
-    (sys.into_model(), r.final_state, 6.0, samples)
+    let o2 = Options { t_end: 7.0, ..o };
+    let mut rec = Recorder {
+        inner: &mut sys,
+        calls: Vec::new(),
+    };
+    let r2 = Solver::CvodeBdf.simulate_ode(&mut rec, 6.0, &r.final_state[..n], &o2, None);
+    assert!(r2.error.is_none() && r2.events.is_empty());
+    let calls = rec.calls;
+    (sys.into_model(), r.final_state, 6.0, samples, calls)
 }
 
 /// CPU time this thread has run (ns), from `/proc/thread-self/schedstat` (Linux); `None`
@@ -93,8 +163,8 @@ fn thread_cpu_ns() -> Option<u64> {
 /// as many at a changing state by the thread's CPU time instead of wall time, and print the
 /// time per call (on a shared machine CPU time is not inflated by other processes' use of
 /// the cores; it still includes their cache pollution). Best of five rounds.
-fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample]) {
-    let Some(calls) = std::env::var("DYCURV_RHS_CPU")
+fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample], calls: &[Sample]) {
+    let Some(n_calls) = std::env::var("DYCURV_RHS_CPU")
         .ok()
         .and_then(|v| v.parse::<u64>().ok())
     else {
@@ -116,36 +186,41 @@ fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample]) {
         )
         .unwrap();
     };
-    for changing in [false, true] {
+    for (kind, label) in [
+        (0, "same state"),
+        (1, "state and time changing"),
+        (2, "the states CVODE visits, in its order"),
+    ] {
         let mut best = f64::INFINITY;
         for _ in 0..5 {
             let (mut k, t0) = (0, thread_cpu_ns().unwrap_or(0));
-            for _ in 0..calls {
-                if changing {
-                    k = (k + 1) % samples.len();
-                    eval(m, samples[k].0, &samples[k].1);
-                } else {
-                    eval(m, t, x);
+            for _ in 0..n_calls {
+                match kind {
+                    0 => eval(m, t, x),
+                    1 => {
+                        k = (k + 1) % samples.len();
+                        eval(m, samples[k].0, &samples[k].1);
+                    }
+                    _ => {
+                        k = (k + 1) % calls.len();
+                        eval(m, calls[k].0, &calls[k].1);
+                    }
                 }
             }
-            let dt = thread_cpu_ns().unwrap_or(0).saturating_sub(t0) as f64 / calls as f64;
+            let dt = thread_cpu_ns().unwrap_or(0).saturating_sub(t0) as f64 / n_calls as f64;
             best = best.min(dt);
         }
-        println!(
-            "rhs CPU time per call ({}): {:.0} ns",
-            if changing {
-                "state and time changing"
-            } else {
-                "same state"
-            },
-            best
-        );
+        println!("rhs CPU time per call ({label}): {best:.0} ns");
     }
 }
 
 fn bench_model(c: &mut Criterion) {
-    let (mut m, x, t, samples) = settled_car();
-    rhs_cpu_time(&mut m, &x, t, &samples);
+    let (mut m, x, t, samples, calls) = settled_car();
+    rhs_cpu_time(&mut m, &x, t, &samples, &calls);
+    println!(
+        "rhs calls CVODE makes over 1 s of settled curving: {}",
+        calls.len()
+    );
     let n = m.ode_len();
     let mut dx = vec![0.0; n];
     let mut alg = vec![0.0; m.n_alg()];
@@ -175,6 +250,30 @@ fn bench_model(c: &mut Criterion) {
             b.iter(|| {
                 k = (k + 1) % samples.len();
                 let (ts, xs) = &samples[k];
+                m.evaluate(
+                    black_box(*ts),
+                    black_box(xs),
+                    None,
+                    EvalOut {
+                        deriv: &mut dx,
+                        alg: &mut alg,
+                        switches: None,
+                        outputs: None,
+                    },
+                )
+                .unwrap();
+            })
+        },
+    );
+    // The calls CVODE made over 1 s of settled curving, replayed in its order (times and
+    // states as the integrator visits them: predictor, Newton iterates, error-test retries).
+    let mut k = 0;
+    c.bench_function(
+        "rhs 42-state car (the states CVODE visits, in its order)",
+        |b| {
+            b.iter(|| {
+                k = (k + 1) % calls.len();
+                let (ts, xs) = &calls[k];
                 m.evaluate(
                     black_box(*ts),
                     black_box(xs),
