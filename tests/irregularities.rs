@@ -13,7 +13,10 @@
 //! vehicle 95 800 lb).
 
 use dycurv::commands::SolverChoice;
+use dycurv::output::RunDir;
+use dycurv::simulation::summary::write_outputs;
 use dycurv::simulation::{scenario, simulate, RunData};
+use dycurv_multibody::units::UnitSystem;
 use std::path::{Path, PathBuf};
 
 const MODEL: &str = "models/conventional-heumann.ron";
@@ -141,4 +144,67 @@ fn slow_alignment_bump_loads_the_rails_with_the_centripetal_forces() {
         ((got - want) / want).abs() < 0.05,
         "net rail force {got:.1} N, centripetal {want:.1} N"
     );
+}
+
+/// The running-safety maxima of the summary on the irregular curve entry (the example
+/// scenario) are the extremes of the written wheel-force channels: recomputed here from the
+/// run's channels, in lb.
+#[test]
+fn summary_maxima_are_the_extremes_of_the_wheel_forces() {
+    let scn = scenario::load(Path::new(
+        "models/scenarios/curve-entry-10deg-irregular.ron",
+    ))
+    .expect("scenario");
+    let d = simulate(
+        Path::new("models/conventional-new-aar.ron"),
+        scn,
+        SolverChoice::Cvode,
+        None,
+        None,
+        None,
+    )
+    .expect("run");
+    assert!(d.result.error.is_none());
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("irregular-maxima");
+    let mut rd = RunDir::create(&dir, "test").unwrap();
+    let s = write_outputs(&d, UnitSystem::Us, &mut rd, "conventional-new-aar").unwrap();
+    rd.finish().unwrap();
+    for (k, w) in s.wheelsets.iter().enumerate() {
+        let c = |side: &str, q: &str| {
+            d.channel(&format!("ws{}.contact.{side}.{q}", k + 1))
+                .unwrap()
+        };
+        let (ll, lr, ql, qr) = (
+            c("left", "lateral_force"),
+            c("right", "lateral_force"),
+            c("left", "l_over_v"),
+            c("right", "l_over_v"),
+        );
+        let lat = d
+            .channels
+            .iter()
+            .map(|x| x[ll].max(x[lr]))
+            .fold(f64::MIN, f64::max);
+        let lv = d
+            .channels
+            .iter()
+            .map(|x| x[ql].max(x[qr]))
+            .fold(f64::MIN, f64::max);
+        let shift = d
+            .channels
+            .iter()
+            .map(|x| (x[ll] - x[lr]).abs())
+            .fold(0.0, f64::max);
+        let m = &w.maxima;
+        assert!(
+            (m.lateral_force - lat / LB).abs() < 1e-6 * m.lateral_force,
+            "{}",
+            w.name
+        );
+        assert!((m.l_over_v - lv).abs() < 1e-12, "{}", w.name);
+        assert!((m.track_shift_force - shift / LB).abs() < 1e-6 * m.track_shift_force);
+        // every wheel is unloaded somewhere on the irregular track but never lifts off
+        assert!(m.l_over_v > 0.0 && m.unloading > 0.0 && m.vertical_force_min > 0.0);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -50,6 +50,29 @@ pub struct WheelsetSummary {
     pub angle_of_attack_ss: f64,
     /// The same in degrees.
     pub angle_of_attack_ss_deg: f64,
+    /// Running-safety maxima over the whole run.
+    pub maxima: WheelsetMaxima,
+}
+
+/// Extremes of a wheelset's wheel/rail forces over the whole run (the quantities of
+/// running-safety assessments in the manner of EN 14363: Y/Q, the track shift force, wheel
+/// unloading), in the summary's force unit.
+#[derive(Debug, Clone, Serialize)]
+pub struct WheelsetMaxima {
+    /// Largest lateral force of either wheel on its rail (positive outward).
+    pub lateral_force: f64,
+    /// Largest L/V (Y/Q) of either wheel.
+    pub l_over_v: f64,
+    /// Time of the largest L/V (s).
+    pub t_l_over_v: f64,
+    /// Largest magnitude of the track shift force (the wheelset's net lateral force on the
+    /// track, left wheel minus right wheel, both positive outward).
+    pub track_shift_force: f64,
+    /// Smallest vertical force of either wheel on its rail.
+    pub vertical_force_min: f64,
+    /// Largest wheel unloading `1 - Q / Q_mean` (`Q_mean` the wheelset's mean wheel load over
+    /// the run).
+    pub unloading: f64,
 }
 
 /// A contact event.
@@ -234,7 +257,39 @@ pub fn write_outputs(
         let a = series(run, |_, s| outer * s[ip]);
         let yss = steady_peak(t, &y, from).steady_state;
         let ass = steady_peak(t, &a, from).steady_state;
+        let c = |side: &str, q: &str| ch(run, &format!("{w}.contact.{side}.{q}"));
+        let (ll, lr) = (c("left", "lateral_force")?, c("right", "lateral_force")?);
+        let (vl, vr) = (c("left", "vertical_force")?, c("right", "vertical_force")?);
+        let (ql, qr) = (c("left", "l_over_v")?, c("right", "l_over_v")?);
+        let n = run.channels.len().max(1) as f64;
+        let q_mean = run.channels.iter().map(|x| x[vl] + x[vr]).sum::<f64>() / (2.0 * n);
+        let mut mx = WheelsetMaxima {
+            lateral_force: f64::NEG_INFINITY,
+            l_over_v: f64::NEG_INFINITY,
+            t_l_over_v: 0.0,
+            track_shift_force: 0.0,
+            vertical_force_min: f64::INFINITY,
+            unloading: f64::NEG_INFINITY,
+        };
+        for (x, &tk) in run.channels.iter().zip(t) {
+            mx.lateral_force = mx.lateral_force.max(x[ll]).max(x[lr]);
+            let lv = x[ql].max(x[qr]);
+            if lv > mx.l_over_v {
+                mx.l_over_v = lv;
+                mx.t_l_over_v = tk;
+            }
+            mx.track_shift_force = mx.track_shift_force.max((x[ll] - x[lr]).abs());
+            let qmin = x[vl].min(x[vr]);
+            mx.vertical_force_min = mx.vertical_force_min.min(qmin);
+            if q_mean > 0.0 {
+                mx.unloading = mx.unloading.max(1.0 - qmin / q_mean);
+            }
+        }
+        mx.lateral_force = f(mx.lateral_force, Quantity::Force);
+        mx.track_shift_force = f(mx.track_shift_force, Quantity::Force);
+        mx.vertical_force_min = f(mx.vertical_force_min, Quantity::Force);
         wheelsets.push(WheelsetSummary {
+            maxima: mx,
             name: w.clone(),
             lateral_excursion_ss: f(yss, Quantity::SmallLength),
             angle_of_attack_ss: f(ass, Quantity::Angle),
@@ -532,6 +587,21 @@ pub fn print_summary(s: &Summary) {
         println!(
             "{:<8} {:>16.4} {:>16.4}",
             w.name, w.lateral_excursion_ss, w.angle_of_attack_ss_deg
+        );
+    }
+    println!(
+        "\n{:<8} {:>18} {:>8} {:>18} {:>11}   (maxima over the run)",
+        "wheelset",
+        format!("lateral [{fu}]"),
+        "L/V",
+        format!("track shift [{fu}]"),
+        "unloading"
+    );
+    for w in &s.wheelsets {
+        let m = &w.maxima;
+        println!(
+            "{:<8} {:>18.1} {:>8.3} {:>18.1} {:>11.3}",
+            w.name, m.lateral_force, m.l_over_v, m.track_shift_force, m.unloading
         );
     }
     println!("\ncontact events:");
