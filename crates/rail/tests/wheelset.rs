@@ -287,3 +287,31 @@ fn flange_contact_is_located_and_released_on_both_wheels() {
         "{names:?}"
     );
 }
+
+/// A state taken from a run in two-point contact holds `y_w - y_rail = y_fc` only to rounding:
+/// the initial mode counts an excursion within `INITIAL_MODE_TOLERANCE` of the clearance as
+/// two-point, on either side of it, but a wheel left `MODE_CHANGE_GAP` clear of its flange (as
+/// the release transition leaves it) starts on its tread.
+#[test]
+fn initial_mode_counts_the_clearance_to_rounding_as_two_point() {
+    use dycurv_rail::wheel_rail_contact::{INITIAL_MODE_TOLERANCE, MODE_CHANGE_GAP};
+    let yfc = 0.008;
+    let mut m = free_wheelset(10.0, 0.05, Some((yfc, 1.2, 0.015, 0.025)));
+    let iy = m.q_index(0, Dir::Y).unwrap();
+    let mode_at = |m: &mut Model, y: f64| {
+        let mut x = vec![0.0; m.ode_len()];
+        x[iy] = y;
+        x[2 * m.nq()] = 10.0 / R0; // spin
+        m.init_modes(0.0, &x).unwrap();
+        m.mode_label()
+    };
+    for y in [yfc, yfc - 4.0 * f64::EPSILON * yfc, yfc + 1e-15] {
+        let l = mode_at(&mut m, y);
+        assert!(l.contains("L2pt"), "y = {y}: {l}");
+    }
+    assert!(INITIAL_MODE_TOLERANCE < MODE_CHANGE_GAP);
+    let l = mode_at(&mut m, yfc - MODE_CHANGE_GAP);
+    assert!(l.contains("L1pt"), "{l}");
+    let l = mode_at(&mut m, -yfc);
+    assert!(l.contains("R2pt"), "{l}");
+}
