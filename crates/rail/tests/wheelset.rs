@@ -309,7 +309,8 @@ fn initial_mode_counts_the_clearance_to_rounding_as_two_point() {
         let l = mode_at(&mut m, y);
         assert!(l.contains("L2pt"), "y = {y}: {l}");
     }
-    assert!(INITIAL_MODE_TOLERANCE < MODE_CHANGE_GAP);
+    let l = mode_at(&mut m, yfc - 0.5 * INITIAL_MODE_TOLERANCE);
+    assert!(l.contains("L2pt"), "{l}");
     let l = mode_at(&mut m, yfc - MODE_CHANGE_GAP);
     assert!(l.contains("L1pt"), "{l}");
     let l = mode_at(&mut m, -yfc);
