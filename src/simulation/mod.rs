@@ -278,10 +278,14 @@ impl PreparedRun {
                 // IDA's CalcIC at t0 was seen to leave a start from which the error test fails
                 // at once; the normal forces jump where the track's bank acceleration does
                 // (section ends of the smooth spiral), so they are kept out of the error test.
+                // The iteration matrix is kept until c_j changes by half (SUNDIALS: a quarter):
+                // on the baseline run 305 instead of 445 Jacobians, 13 193 instead of 17 285
+                // residuals, the same peak force to 0.04 %.
                 let o = Options {
                     atol: Tolerance::Vector(atol),
                     calc_ic_at_start: false,
                     ida_suppress_algebraic: true,
+                    ida_delta_cj: Some(0.5),
                     ..options.clone()
                 };
                 Solver::Ida.simulate_dae(sys, 0.0, &y0, &yp0, &o, progress)

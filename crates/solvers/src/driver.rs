@@ -197,6 +197,15 @@ fn validate(
             format!("{} must be finite and positive", o.rtol),
         );
     }
+    if let Some(d) = o.ida_delta_cj {
+        // IDA would silently use its default outside (0, 1)
+        if !(d > 0.0 && d < 1.0) {
+            return b(
+                "Options::ida_delta_cj",
+                format!("{d} must lie strictly between 0 and 1"),
+            );
+        }
+    }
     match &o.atol {
         Tolerance::Scalar(a) => {
             if !(a.is_finite() && *a >= 0.0) {

@@ -219,6 +219,10 @@ impl<'m> IdaEngine<'m> {
             };
             let f = sys::IDASetSuppressAlg(mem, sup as _);
             self.check(f, FlagFamily::Ida, "IDASetSuppressAlg")?;
+            if let Some(d) = opts.ida_delta_cj {
+                let f = sys::IDASetDeltaCjLSetup(mem, d);
+                self.check(f, FlagFamily::Ida, "IDASetDeltaCjLSetup")?;
+            }
         }
         // Probe for an analytic iteration matrix once, at (t0, y0, yp0) with cj = 1.
         let y0 = self.yy.as_slice().to_vec();

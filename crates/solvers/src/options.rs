@@ -108,6 +108,13 @@ pub struct Options {
     /// where the input is only piecewise smooth (the error test would otherwise see the jump
     /// at every step size); their accuracy then follows from the differential variables.
     pub ida_suppress_algebraic: bool,
+    /// IDA: relative change of the method coefficient `c_j` beyond which the iteration matrix
+    /// is re-formed (`IDASetDeltaCjLSetup`), strictly between 0 and 1 (other values are refused
+    /// by the driver; IDA itself would silently use its default); `None` keeps SUNDIALS'
+    /// default, 0.25. A larger
+    /// value re-forms less often at the price of more Newton convergence failures (each of
+    /// which re-forms anyway).
+    pub ida_delta_cj: Option<f64>,
 }
 
 impl Default for Options {
@@ -134,6 +141,7 @@ impl Default for Options {
             guard_lookahead: 1e-9,
             calc_ic_at_start: true,
             ida_suppress_algebraic: false,
+            ida_delta_cj: None,
         }
     }
 }

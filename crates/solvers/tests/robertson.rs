@@ -234,3 +234,32 @@ fn ida_robertson_dae_analytic_jacobian() {
     assert!(r.stats.analytic_jacobian);
     assert_eq!(r.stats.rhs_evals_jacobian, 0);
 }
+
+/// `Options::ida_delta_cj` reaches IDA: keeping the iteration matrix until `c_j` changes by
+/// 90 % (SUNDIALS' default: 25 %) forms fewer matrices on the stiff Robertson problem, and the
+/// solution still meets the published values.
+#[test]
+fn ida_delta_cj_keeps_the_iteration_matrix_longer() {
+    let run = |dcj: Option<f64>| {
+        let mut m = RobertsonDae { analytic: true };
+        let o = Options {
+            ida_delta_cj: dcj,
+            ..options()
+        };
+        Solver::Ida.simulate_dae(&mut m, 0.0, &[1.0, 0.0, 0.0], &[-K1, K1, 0.0], &o, None)
+    };
+    let (d, w) = (run(None), run(Some(0.9)));
+    check(&d, "IDA default dcj");
+    check(&w, "IDA dcj 0.9");
+    assert!(
+        w.stats.jacobian_evals < d.stats.jacobian_evals,
+        "Jacobians: {} with dcj 0.9, {} by default",
+        w.stats.jacobian_evals,
+        d.stats.jacobian_evals
+    );
+    for bad in [-1.0, 0.0, 1.0, f64::NAN] {
+        let r = run(Some(bad));
+        let e = r.error.expect("refused");
+        assert!(e.to_string().contains("ida_delta_cj"), "{e}");
+    }
+}
