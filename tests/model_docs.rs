@@ -1,0 +1,235 @@
+//! The file-format reference `models/README.md` stays true: every complete ```ron example in it
+//! (a block starting with `Vehicle(` or `Scenario(`) is loaded, built on a scenario and, for
+//! the first vehicle/scenario pair, run for 0.5 s; and every field or variant named in its
+//! tables still exists in the Rust source that defines the format (a guard against renamed
+//! fields, not a proof of the descriptions).
+
+use dycurv::commands::SolverChoice;
+use dycurv::simulation::{build_vehicle, scenario, simulate};
+use dycurv_rail::track::Track;
+use std::path::{Path, PathBuf};
+
+const README: &str = include_str!("../models/README.md");
+
+/// The ```ron blocks of the README whose first non-comment line starts with `prefix`.
+fn ron_blocks(prefix: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut block: Option<String> = None;
+    for line in README.lines() {
+        match &mut block {
+            None if line.trim_start().starts_with("```ron") => block = Some(String::new()),
+            None => {}
+            Some(b) if line.trim_start().starts_with("```") => {
+                let first = b
+                    .lines()
+                    .map(str::trim)
+                    .find(|l| !l.is_empty() && !l.starts_with("//"));
+                if first.is_some_and(|l| l.starts_with(prefix)) {
+                    out.push(std::mem::take(b));
+                }
+                block = None;
+            }
+            Some(b) => {
+                b.push_str(line);
+                b.push('\n');
+            }
+        }
+    }
+    assert!(
+        block.is_none(),
+        "unterminated code block in models/README.md"
+    );
+    out
+}
+
+/// Write `text` to a fresh file in the test's temporary folder.
+fn write_tmp(name: &str, text: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("model_docs");
+    std::fs::create_dir_all(&dir).expect("temporary folder");
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write example");
+    path
+}
+
+fn vehicle_files() -> Vec<PathBuf> {
+    let blocks = ron_blocks("Vehicle(");
+    assert!(
+        blocks.len() >= 2,
+        "expected the minimal and the radial example vehicles, found {}",
+        blocks.len()
+    );
+    blocks
+        .iter()
+        .enumerate()
+        .map(|(i, b)| write_tmp(&format!("vehicle-{i}.ron"), b))
+        .collect()
+}
+
+fn scenario_files() -> Vec<PathBuf> {
+    let blocks = ron_blocks("Scenario(");
+    assert!(
+        !blocks.is_empty(),
+        "no example scenario in models/README.md"
+    );
+    blocks
+        .iter()
+        .enumerate()
+        .map(|(i, b)| write_tmp(&format!("scenario-{i}.ron"), b))
+        .collect()
+}
+
+#[test]
+fn every_example_loads_and_builds() {
+    let scenarios = scenario_files();
+    for s in &scenarios {
+        let scn = scenario::load(s).unwrap_or_else(|e| panic!("{}: {e}", s.display()));
+        Track::new(scn.track.clone()).unwrap_or_else(|e| panic!("{}: {e}", s.display()));
+    }
+    let scn = scenario::load(&scenarios[0]).expect("scenario");
+    for v in vehicle_files() {
+        let def = dycurv_rail::vehicle::load(&v).unwrap_or_else(|e| panic!("{e}"));
+        let built = build_vehicle(&v, &scn, false).unwrap_or_else(|e| panic!("{e}"));
+        // two wheelsets per placed truck, named as the README says
+        assert_eq!(built.parts.wheelsets.len(), 2 * def.trucks.len());
+        assert_eq!(built.parts.trucks.len(), def.trucks.len());
+    }
+}
+
+#[test]
+fn minimal_example_runs() {
+    let vehicle = vehicle_files().remove(0);
+    let mut scn = scenario::load(&scenario_files()[0]).expect("scenario");
+    scn.def.duration = 0.5;
+    let run = simulate(&vehicle, scn, SolverChoice::Cvode, None, None, None)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        run.result.error.is_none(),
+        "solver stopped: {:?}",
+        run.result.error
+    );
+    let t_end = *run.times.last().expect("samples");
+    assert!((t_end - 0.5).abs() < 1e-9, "run ended at {t_end} s");
+    // the README's naming: the first listed truck's leading axle is ws1
+    assert!(run.channel("ws1.contact.left.lateral_force").is_some());
+    assert!(run.channels.iter().all(|c| c.iter().all(|v| v.is_finite())));
+}
+
+/// Rows of the README's tables whose header's first cell is `kind` (`field` or `variant`):
+/// the name in the first cell of each row.
+fn table_names(kind: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut in_table = false;
+    let mut take = false;
+    for line in README.lines() {
+        let l = line.trim();
+        if !l.starts_with('|') {
+            in_table = false;
+            continue;
+        }
+        let first = l
+            .trim_start_matches('|')
+            .split('|')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_string();
+        if !in_table {
+            in_table = true;
+            take = first == kind;
+            continue;
+        }
+        if !take || first.starts_with("---") {
+            continue;
+        }
+        // the first `code` span of the cell (a cell may add a remark after it)
+        let name = first.split('`').nth(1).unwrap_or(&first);
+        if !name.is_empty() {
+            out.push(name.to_string());
+        }
+    }
+    out
+}
+
+/// The Rust files that define the two formats.
+fn format_sources() -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    [
+        "crates/rail/src/vehicle.rs",
+        "crates/rail/src/creep.rs",
+        "crates/rail/src/track.rs",
+        "src/simulation/scenario.rs",
+    ]
+    .iter()
+    .map(|p| std::fs::read_to_string(root.join(p)).expect("source file"))
+    .collect::<Vec<_>>()
+    .join("\n")
+}
+
+#[test]
+fn documented_fields_and_variants_exist() {
+    let src = format_sources();
+    let lines: Vec<&str> = src.lines().map(str::trim).collect();
+    let fields = table_names("field");
+    assert!(fields.len() > 60, "only {} documented fields", fields.len());
+    for f in &fields {
+        let decl = [format!("pub {f}:"), format!("{f}:")];
+        assert!(
+            lines
+                .iter()
+                .any(|l| decl.iter().any(|d| l.starts_with(d.as_str()))),
+            "field `{f}` documented in models/README.md is not declared in the format's source"
+        );
+    }
+    let variants = table_names("variant");
+    assert!(variants.len() > 15, "only {} variants", variants.len());
+    for v in &variants {
+        assert!(
+            lines.iter().any(|l| {
+                l.strip_prefix(v.as_str())
+                    .is_some_and(|rest| [",", "(", " {"].iter().any(|e| rest.starts_with(e)))
+            }),
+            "variant `{v}` documented in models/README.md is not declared in the format's source"
+        );
+    }
+}
+
+#[test]
+fn shipped_models_use_only_documented_fields() {
+    // Every `name:` used in the shipped vehicle and scenario files appears in a field table.
+    let fields = table_names("field");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
+    let mut files: Vec<PathBuf> = Vec::new();
+    for dir in [root.clone(), root.join("scenarios")] {
+        for e in std::fs::read_dir(&dir).expect("models folder") {
+            let p = e.expect("entry").path();
+            if p.extension().is_some_and(|x| x == "ron") {
+                files.push(p);
+            }
+        }
+    }
+    assert!(files.len() >= 6, "found only {} model files", files.len());
+    for p in files {
+        let text = std::fs::read_to_string(&p).expect("model file");
+        for line in text.lines() {
+            let line = line.split("//").next().unwrap_or("");
+            for (i, _) in line.match_indices(':') {
+                let before = &line[..i];
+                if before.matches('"').count() % 2 == 1 {
+                    continue; // inside a string
+                }
+                let start = before
+                    .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                    .map_or(0, |k| k + 1);
+                let name = &before[start..];
+                if name.is_empty() {
+                    continue;
+                }
+                assert!(
+                    fields.iter().any(|f| f == name),
+                    "{}: field `{name}` is not documented in models/README.md",
+                    p.display()
+                );
+            }
+        }
+    }
+}
