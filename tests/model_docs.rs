@@ -11,13 +11,18 @@ use std::path::{Path, PathBuf};
 
 const README: &str = include_str!("../models/README.md");
 
-/// The ```ron blocks of the README whose first non-comment line starts with `prefix`.
-fn ron_blocks(prefix: &str) -> Vec<String> {
+/// The ```ron blocks of the README whose first non-comment line starts with `prefix`, with
+/// the line number of their opening fence.
+fn ron_blocks(prefix: &str) -> Vec<(usize, String)> {
     let mut out = Vec::new();
     let mut block: Option<String> = None;
-    for line in README.lines() {
+    let mut opened = 0;
+    for (n, line) in README.lines().enumerate() {
         match &mut block {
-            None if line.trim_start().starts_with("```ron") => block = Some(String::new()),
+            None if line.trim_start().starts_with("```ron") => {
+                block = Some(String::new());
+                opened = n + 1;
+            }
             None => {}
             Some(b) if line.trim_start().starts_with("```") => {
                 let first = b
@@ -25,7 +30,7 @@ fn ron_blocks(prefix: &str) -> Vec<String> {
                     .map(str::trim)
                     .find(|l| !l.is_empty() && !l.starts_with("//"));
                 if first.is_some_and(|l| l.starts_with(prefix)) {
-                    out.push(std::mem::take(b));
+                    out.push((opened, std::mem::take(b)));
                 }
                 block = None;
             }
@@ -42,16 +47,20 @@ fn ron_blocks(prefix: &str) -> Vec<String> {
     out
 }
 
-/// Write `text` to a fresh file in the test's temporary folder.
-fn write_tmp(name: &str, text: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("model_docs");
+/// Write `text` to a file in this test's own temporary folder `test` (the tests run in
+/// parallel, so each writes its own copies).
+fn write_tmp(test: &str, name: &str, text: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("model_docs")
+        .join(test);
     std::fs::create_dir_all(&dir).expect("temporary folder");
     let path = dir.join(name);
     std::fs::write(&path, text).expect("write example");
     path
 }
 
-fn vehicle_files() -> Vec<PathBuf> {
+/// The example files, each with the README line of its block.
+fn vehicle_files(test: &str) -> Vec<(usize, PathBuf)> {
     let blocks = ron_blocks("Vehicle(");
     assert!(
         blocks.len() >= 2,
@@ -61,11 +70,11 @@ fn vehicle_files() -> Vec<PathBuf> {
     blocks
         .iter()
         .enumerate()
-        .map(|(i, b)| write_tmp(&format!("vehicle-{i}.ron"), b))
+        .map(|(i, (n, b))| (*n, write_tmp(test, &format!("vehicle-{i}.ron"), b)))
         .collect()
 }
 
-fn scenario_files() -> Vec<PathBuf> {
+fn scenario_files(test: &str) -> Vec<(usize, PathBuf)> {
     let blocks = ron_blocks("Scenario(");
     assert!(
         !blocks.is_empty(),
@@ -74,19 +83,19 @@ fn scenario_files() -> Vec<PathBuf> {
     blocks
         .iter()
         .enumerate()
-        .map(|(i, b)| write_tmp(&format!("scenario-{i}.ron"), b))
+        .map(|(i, (n, b))| (*n, write_tmp(test, &format!("scenario-{i}.ron"), b)))
         .collect()
 }
 
 #[test]
 fn every_example_loads_and_builds() {
-    let scenarios = scenario_files();
-    for s in &scenarios {
-        let scn = scenario::load(s).unwrap_or_else(|e| panic!("{}: {e}", s.display()));
-        Track::new(scn.track.clone()).unwrap_or_else(|e| panic!("{}: {e}", s.display()));
+    let scenarios = scenario_files("build");
+    for (n, s) in &scenarios {
+        let scn = scenario::load(s).unwrap_or_else(|e| panic!("README line {n}: {e}"));
+        Track::new(scn.track.clone()).unwrap_or_else(|e| panic!("README line {n}: {e}"));
     }
-    let scn = scenario::load(&scenarios[0]).expect("scenario");
-    for v in vehicle_files() {
+    let scn = scenario::load(&scenarios[0].1).expect("scenario");
+    for (_, v) in vehicle_files("build") {
         let def = dycurv_rail::vehicle::load(&v).unwrap_or_else(|e| panic!("{e}"));
         let built = build_vehicle(&v, &scn, false).unwrap_or_else(|e| panic!("{e}"));
         // two wheelsets per placed truck, named as the README says
@@ -95,10 +104,15 @@ fn every_example_loads_and_builds() {
     }
 }
 
+/// The minimal example: the first vehicle block and the first scenario block after it.
 #[test]
 fn minimal_example_runs() {
-    let vehicle = vehicle_files().remove(0);
-    let mut scn = scenario::load(&scenario_files()[0]).expect("scenario");
+    let (at, vehicle) = vehicle_files("run").remove(0);
+    let (_, scenario) = scenario_files("run")
+        .into_iter()
+        .find(|(n, _)| *n > at)
+        .expect("a scenario example after the first vehicle example");
+    let mut scn = scenario::load(&scenario).expect("scenario");
     scn.def.duration = 0.5;
     let run = simulate(&vehicle, scn, SolverChoice::Cvode, None, None, None)
         .unwrap_or_else(|e| panic!("{e}"));
@@ -107,6 +121,8 @@ fn minimal_example_runs() {
         "solver stopped: {:?}",
         run.result.error
     );
+    // samples every output_interval (5 ms) from 0 to 0.5 s
+    assert!(run.times.len() >= 100, "{} samples", run.times.len());
     let t_end = *run.times.last().expect("samples");
     assert!((t_end - 0.5).abs() < 1e-9, "run ended at {t_end} s");
     // the README's naming: the first listed truck's leading axle is ws1
