@@ -3,7 +3,7 @@
 //! elements (spring-dampers, linear-combination couplings, Coulomb friction) and the rail
 //! crate's wheel/rail contact. Report section 2.5 and Appendix B.
 //!
-//! The file declares its unit system (`units: Us` for lb, ft, slug, s, rad; or `Si`); every
+//! The file declares its unit system (`units: us` for lb, ft, slug, s, rad; or `si`); every
 //! value is converted to SI once, at load.
 //!
 //! Modelling decisions (report Appendix B where legible, physics elsewhere):
@@ -25,7 +25,7 @@
 //!   `h_ts` above its centre of mass and the carbody at `h_cs` below its centre of mass.
 
 use crate::contact_geometry::{compute_cached, ContactTables, GeometrySpec};
-use crate::creep::{CreepCoefficients, CreepModel, LoadScaling, NominalPatch};
+use crate::creep::{CreepCoefficients, CreepLaw, CreepModel, LoadScaling, NominalPatch};
 use crate::wheel_rail_contact::{
     ConicalGeometry, WheelRailContact, WheelRailParams, WheelsetGeometry,
 };
@@ -459,11 +459,29 @@ pub fn contact_geometry(
         } => Arc::new(ConicalGeometry {
             r0: c.pos("wheelset.contact.geometry.r0", *r0, Quantity::Length)?,
             a: c.pos("wheelset.contact.geometry.a", *a, Quantity::Length)?,
-            lambda: *lambda,
+            lambda: if lambda.is_finite() && *lambda >= 0.0 {
+                *lambda
+            } else {
+                return Err(VehicleError::Invalid {
+                    path: path.to_path_buf(),
+                    field: "wheelset.contact.geometry.lambda".into(),
+                    message: format!("must be finite and not negative, got {lambda}"),
+                });
+            },
             flange: match flange {
                 Some((yfc, ang, dr, dy)) => Some((
                     c.pos("wheelset.contact.geometry.flange.0", *yfc, Quantity::Length)?,
-                    *ang,
+                    if ang.is_finite() && *ang > 0.0 && *ang < std::f64::consts::FRAC_PI_2 {
+                        *ang
+                    } else {
+                        return Err(VehicleError::Invalid {
+                            path: path.to_path_buf(),
+                            field: "wheelset.contact.geometry.flange.1".into(),
+                            message: format!(
+                                "flange angle must lie strictly between 0 and pi/2 rad, got {ang}"
+                            ),
+                        });
+                    },
                     c.nonneg("wheelset.contact.geometry.flange.2", *dr, Quantity::Length)?,
                     c.nonneg("wheelset.contact.geometry.flange.3", *dy, Quantity::Length)?,
                 )),
@@ -719,6 +737,40 @@ pub fn build(
         }
         let gg = t.steering.g;
         let hh = t.steering.h;
+        for (i, v) in gg.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(invalid(
+                    &format!("truck.steering.g[{i}]"),
+                    format!("{v} is not finite"),
+                ));
+            }
+        }
+        for (i, v) in hh.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(invalid(
+                    &format!("truck.steering.h[{i}]"),
+                    format!("{v} is not finite"),
+                ));
+            }
+        }
+        // the gains act through the interaxle linkages (B-19 offsets in series with k_b2,
+        // B-20 with k_s2): without the linkage they would silently do nothing
+        if gg.iter().any(|&v| v != 0.0) && kb2 == 0.0 && cb2 == 0.0 {
+            return Err(invalid(
+                "truck.steering.g",
+                "curvature gains act through the interaxle bending linkage, but \
+                 truck.interaxle.bending and bending_damping are both zero"
+                    .into(),
+            ));
+        }
+        if hh.iter().any(|&v| v != 0.0) && ks2 == 0.0 && cs2 == 0.0 {
+            return Err(invalid(
+                "truck.steering.h",
+                "cant-deficiency gains act through the interaxle shear linkage, but \
+                 truck.interaxle.shear and shear_damping are both zero"
+                    .into(),
+            ));
+        }
         if kb2 > 0.0 || cb2 > 0.0 {
             let (g1, g2, g3, g4, g5, g6) = (gg[0], gg[1], gg[2], gg[3], gg[4], gg[5]);
             let mut terms = vec![
@@ -835,6 +887,17 @@ pub fn build(
     cd.creep_law
         .validate()
         .map_err(|e| invalid("wheelset.contact.creep_law", e.to_string()))?;
+    // the patches are built from the creep coefficients alone (no contact ellipse): a law that
+    // needs the ellipse (Polach with spin) would silently lose that part
+    if cd.creep_law.needs_ellipse() {
+        return Err(invalid(
+            "wheelset.contact.creep_law",
+            "this law needs the contact ellipse (Polach with spin), which the vehicle's \
+             contact patches do not carry (they are given by creep coefficients); use \
+             `spin: false` or another law"
+                .into(),
+        ));
+    }
     for (f, v) in [
         ("wheelset.contact.mu_tread", cd.mu_tread),
         ("wheelset.contact.mu_flange", cd.mu_flange),
