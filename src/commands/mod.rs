@@ -187,8 +187,9 @@ impl fmt::Display for Measure {
 pub struct RunArgs {
     /// Vehicle model file (RON), e.g. `models/conventional-new-aar.ron`.
     pub model: PathBuf,
-    /// Scenario file (RON): track layout, speed, duration, output channels. Without it the
-    /// model's default scenario is used.
+    /// Scenario file (RON): track layout and irregularities, speed, start, duration, solver,
+    /// output interval (format: `models/README.md`). Default:
+    /// `models/scenarios/curve-entry-10deg.ron`, relative to the working directory.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     /// Time integrator; default: the one the scenario names.
@@ -225,7 +226,8 @@ pub fn default_out(file: &Path) -> PathBuf {
 pub struct CompareArgs {
     /// Vehicle model file (RON).
     pub model: PathBuf,
-    /// Scenario file (RON); default: the model's default scenario.
+    /// Scenario file (RON); default: `models/scenarios/curve-entry-10deg.ron`, relative to the
+    /// working directory.
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     /// Output folder.
