@@ -242,14 +242,24 @@ fn bench_model(c: &mut Criterion) {
     });
     // The same car at a new time and state on every call (cycling through 5 ms samples of the
     // settled run): the path and frames are re-evaluated and the normal-force iteration starts
-    // from the previous call's solution, as in an integration step.
-    let mut k = 0;
-    c.bench_function(
-        "rhs 42-state car (state and time changing every call)",
-        |b| {
+    // from the previous call's solution, as in an integration step. Then the calls CVODE made
+    // over 1 s of settled curving, replayed in its order (times and states as the integrator
+    // visits them: predictor, Newton iterates, error-test retries).
+    for (name, seq) in [
+        (
+            "rhs 42-state car (state and time changing every call)",
+            &samples,
+        ),
+        (
+            "rhs 42-state car (the states CVODE visits, in its order)",
+            &calls,
+        ),
+    ] {
+        let mut k = 0;
+        c.bench_function(name, |b| {
             b.iter(|| {
-                k = (k + 1) % samples.len();
-                let (ts, xs) = &samples[k];
+                k = (k + 1) % seq.len();
+                let (ts, xs) = &seq[k];
                 m.evaluate(
                     black_box(*ts),
                     black_box(xs),
@@ -263,32 +273,8 @@ fn bench_model(c: &mut Criterion) {
                 )
                 .unwrap();
             })
-        },
-    );
-    // The calls CVODE made over 1 s of settled curving, replayed in its order (times and
-    // states as the integrator visits them: predictor, Newton iterates, error-test retries).
-    let mut k = 0;
-    c.bench_function(
-        "rhs 42-state car (the states CVODE visits, in its order)",
-        |b| {
-            b.iter(|| {
-                k = (k + 1) % calls.len();
-                let (ts, xs) = &calls[k];
-                m.evaluate(
-                    black_box(*ts),
-                    black_box(xs),
-                    None,
-                    EvalOut {
-                        deriv: &mut dx,
-                        alg: &mut alg,
-                        switches: None,
-                        outputs: None,
-                    },
-                )
-                .unwrap();
-            })
-        },
-    );
+        });
+    }
     let mut sys = MbsSystem::new(m, JacobianMode::Dense);
     let mut fx = vec![0.0; n];
     sys.rhs(t, &x, &mut fx).unwrap();
