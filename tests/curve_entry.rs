@@ -292,3 +292,56 @@ fn initial_modes_do_not_depend_on_the_mode_a_previous_run_ended_in() {
         .expect("init_modes from a flange-only mode");
     assert_eq!(m.modes().1, c0, "{}", m.mode_label());
 }
+
+/// The summary's steady state belongs to the main curve, not to whatever section ends the
+/// track: with an exit spiral and tangent after the curve, a run that ends inside the curve
+/// settles to the same flanging force as the baseline (the track ahead does not act on the
+/// car), and one that ends on the exit tangent is reported as not settled; the outer rail
+/// stays the curve's (the left one of this right-hand curve) either way.
+#[test]
+fn steady_state_belongs_to_the_main_curve_when_the_track_goes_on() {
+    let base = std::fs::read_to_string(SCENARIO).unwrap();
+    let curve_end = "                superelevation: Cant(height: 0.5, lateral_distance: 4.64),\n            ),\n";
+    assert!(base.contains(curve_end));
+    let with_exit = base.replace(
+        curve_end,
+        &format!(
+            "{curve_end}            Spiral(length: 150.0, shape: Smooth),\n            Tangent(length: 400.0),\n"
+        ),
+    );
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("main-curve");
+    std::fs::create_dir_all(&dir).unwrap();
+    let summary_of = |name: &str, duration: &str| {
+        let p = dir.join(format!("{name}.ron"));
+        std::fs::write(&p, with_exit.replace("duration: 9.0", duration)).unwrap();
+        let scn = scenario::load(&p).expect("scenario");
+        let data = simulate(
+            Path::new("models/conventional-new-aar.ron"),
+            scn,
+            SolverChoice::Cvode,
+            None,
+            None,
+            None,
+        )
+        .expect("run");
+        assert!(data.result.error.is_none(), "{name}");
+        let mut rd = RunDir::create(&dir.join(name), "test").unwrap();
+        let s = write_outputs(&data, UnitSystem::Us, &mut rd, "conventional").unwrap();
+        rd.finish().unwrap();
+        (data, s)
+    };
+    let (_, reference) = run("models/conventional-new-aar.ron", SolverChoice::Cvode);
+    let (d, s) = summary_of("ends-in-curve", "duration: 9.0");
+    assert_eq!(d.outer_sign(), 1.0);
+    assert_eq!(s.steady_state["settled"].as_bool(), Some(true));
+    let (a, b) = (
+        s.flanging_wheel.lateral_force.steady_state,
+        reference.flanging_wheel.lateral_force.steady_state,
+    );
+    assert!(((a - b) / b).abs() < 1e-3, "{a} vs {b}");
+    // 100 + 150 + 600 + 150 ft: the leading wheelset is on the exit tangent after 22.2 s
+    let (d, s) = summary_of("ends-on-tangent", "duration: 25.0");
+    assert_eq!(d.outer_sign(), 1.0);
+    assert_eq!(s.steady_state["settled"].as_bool(), Some(false));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -421,14 +421,35 @@ impl RunData {
         self.state_names.iter().position(|c| c == name)
     }
     /// +1 when the run's main curve is right-handed (outer rail on the left, +y), -1 when
-    /// left-handed; taken from the curvature at the end of the track.
+    /// left-handed; taken from the curvature in the middle of [`RunData::main_curve`].
     pub fn outer_sign(&self) -> f64 {
-        let k = self.track.curvature(self.track.length() - 1e-6);
+        let (a, b) = self.main_curve();
+        let mid = if b.is_finite() {
+            0.5 * (a + b)
+        } else {
+            a + 1e-6
+        };
+        let k = self.track.curvature(mid);
         if k > 0.0 {
             -1.0
         } else {
             1.0
         }
+    }
+    /// Arc lengths `(start, end)` of the run's main curve: the last constant-radius curve
+    /// section of the track (the last section when the track has no curve). When it is the
+    /// last section its end is infinite (the track continues it beyond its end).
+    pub fn main_curve(&self) -> (f64, f64) {
+        let ends = self.track.section_ends();
+        let sections = &self.track.spec().sections;
+        let last = sections.len().saturating_sub(1);
+        let k = sections
+            .iter()
+            .rposition(|s| matches!(s, dycurv_rail::track::Section::Curve { .. }))
+            .unwrap_or(last);
+        let start = if k == 0 { 0.0 } else { ends[k - 1] };
+        let end = if k == last { f64::INFINITY } else { ends[k] };
+        (start, end)
     }
     /// Arc length of the leading wheelset at time `t`.
     pub fn lead_s(&self, t: f64) -> f64 {

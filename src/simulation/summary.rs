@@ -190,21 +190,25 @@ pub fn write_outputs(
     let outer_side = if outer > 0.0 { "left" } else { "right" };
     let nws = run.parts.wheelsets.len();
     let ws_names: Vec<String> = (1..=nws).map(|i| format!("ws{i}")).collect();
-    // steady window: the last `steady_window` s, provided the rear wheelset is in the curve
+    // steady window: the last `steady_window` s, provided every wheelset is in the main curve
+    // (the last constant-radius curve section) throughout it
     let ends = run.track.section_ends().to_vec();
-    let curve_start = ends
-        .get(ends.len().saturating_sub(2))
-        .copied()
-        .unwrap_or(0.0);
+    let (curve_start, curve_end) = run.main_curve();
     let rear = run
         .wheelset_stations
         .iter()
         .cloned()
         .fold(f64::INFINITY, f64::min);
+    let lead = run
+        .wheelset_stations
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max);
     let t_end = *t.last().unwrap_or(&0.0);
     let t_rear_in_curve = (curve_start - (run.s0 + rear)) / run.scenario.speed;
+    let t_lead_leaves_curve = (curve_end - (run.s0 + lead)) / run.scenario.speed;
     let window_start = t_end - run.scenario.def.steady_window;
-    let settled_in_curve = window_start >= t_rear_in_curve;
+    let settled_in_curve = window_start >= t_rear_in_curve && t_end <= t_lead_leaves_curve;
     let from = t.iter().position(|x| *x >= window_start).unwrap_or(t.len());
 
     let lat_ch = ch(run, &format!("ws1.contact.{outer_side}.lateral_force"))?;
@@ -367,7 +371,7 @@ pub fn write_outputs(
         wheelsets,
         events,
         steady_state: serde_json::json!({
-            "criterion": "mean over the last steady_window seconds; settled when every wheelset is in the constant-radius curve for the whole window and the flanging force varies by at most 2 % of its mean over it",
+            "criterion": "mean over the last steady_window seconds; settled when every wheelset is in the main (last constant-radius) curve for the whole window and the flanging force varies by at most 2 % of its mean over it",
             "window_s": run.scenario.def.steady_window,
             "window_start_s": window_start,
             "rear_wheelset_enters_curve_s": t_rear_in_curve,
