@@ -325,7 +325,7 @@ fn steady_state_belongs_to_the_main_curve_when_the_track_goes_on() {
         )
         .expect("run");
         assert!(data.result.error.is_none(), "{name}");
-        let mut rd = RunDir::create(&dir.join(name), "test").unwrap();
+        let mut rd = RunDir::create(dir.join(name), "test").unwrap();
         let s = write_outputs(&data, UnitSystem::Us, &mut rd, "conventional").unwrap();
         rd.finish().unwrap();
         (data, s)
