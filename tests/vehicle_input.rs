@@ -97,3 +97,13 @@ fn bad_conical_geometry_and_negative_weight_are_refused() {
         "weight",
     );
 }
+
+#[test]
+fn trucks_closer_than_a_wheelbase_are_refused() {
+    refused(
+        "trucks-overlap",
+        "(name: \"truck2\", station: -23.75)",
+        "(name: \"truck2\", station: 20.0)",
+        "trucks[1].station",
+    );
+}

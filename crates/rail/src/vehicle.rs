@@ -560,6 +560,29 @@ pub fn build(
         Ok(c.pos(field, weight, Quantity::Force)? / g)
     };
     let b = c.pos("truck.half_wheelbase", t.half_wheelbase, Quantity::Length)?;
+    // trucks closer than a wheelbase would put wheelsets on top of each other
+    for (i, pi) in def.trucks.iter().enumerate() {
+        for (j, pj) in def.trucks.iter().enumerate().skip(i + 1) {
+            let gap = c.v(
+                &format!("trucks[{j}].station"),
+                pj.station,
+                Quantity::Length,
+            )? - c.v(
+                &format!("trucks[{i}].station"),
+                pi.station,
+                Quantity::Length,
+            )?;
+            if !(gap.abs() >= 2.0 * b) {
+                return Err(invalid(
+                    &format!("trucks[{j}].station"),
+                    format!(
+                        "{} is closer to trucks[{i}] ({}) than the truck's wheelbase",
+                        pj.station, pi.station
+                    ),
+                ));
+            }
+        }
+    }
     let h_tp = c.nonneg("truck.primary_height", t.primary_height, Quantity::Length)?;
     let h_ts = c.nonneg(
         "truck.secondary_height",
