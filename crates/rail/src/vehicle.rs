@@ -572,7 +572,7 @@ pub fn build(
                 pi.station,
                 Quantity::Length,
             )?;
-            if !(gap.abs() >= 2.0 * b) {
+            if gap.is_nan() || gap.abs() < 2.0 * b {
                 return Err(invalid(
                     &format!("trucks[{j}].station"),
                     format!(
