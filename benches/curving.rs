@@ -41,15 +41,28 @@ type Sample = (f64, Vec<f64>);
 /// solver asks for (its own, not the model's difference-quotient columns).
 struct Recorder<'a> {
     inner: &'a mut MbsSystem,
-    calls: Vec<Sample>,
+    calls: Vec<Call>,
+    /// The distinct `(force, constraint)` modes the calls were made in.
+    modes: Vec<(Vec<u32>, Vec<u32>)>,
 }
+
+/// Time, ODE state and index into [`Recorder::modes`] of one recorded right-hand side.
+type Call = (f64, Vec<f64>, usize);
 
 impl OdeModel for Recorder<'_> {
     fn ode_dim(&self) -> usize {
         self.inner.ode_dim()
     }
     fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), EvalError> {
-        self.calls.push((t, x.to_vec()));
+        let m = self.inner.model().modes();
+        let k = match self.modes.iter().position(|q| *q == m) {
+            Some(k) => k,
+            None => {
+                self.modes.push(m);
+                self.modes.len() - 1
+            }
+        };
+        self.calls.push((t, x.to_vec(), k));
         self.inner.rhs(t, x, dx)
     }
     fn ode_jacobian(
@@ -97,10 +110,10 @@ impl HybridModel for Recorder<'_> {
 
 /// The car in the constant-radius curve, settled, with two-point contact at the flanging
 /// wheels (state taken from a CVODE run to t = 6 s); the samples of that run's last 40 ms
-/// (5 ms apart), for evaluations at a changing state; and the `(t, x)` of every right-hand
-/// side CVODE asks for while it continues the run to t = 7 s (no mode change there), for
-/// evaluations in the order an integrator makes them.
-fn settled_car() -> (Model, Vec<f64>, f64, Vec<Sample>, Vec<Sample>) {
+/// (5 ms apart), for evaluations at a changing state; and every right-hand side CVODE asks
+/// for on the curve entry from t = 0 to 7 s (time, state and the modes then), for evaluations
+/// in the order an integrator makes them.
+fn settled_car() -> (Model, Vec<f64>, f64, Vec<Sample>, Recorded) {
     let p = Path::new(MODEL);
     let scn = scenario::load(Path::new(SCENARIO)).unwrap();
     let def = vehicle::load(p).unwrap();
@@ -127,8 +140,14 @@ fn settled_car() -> (Model, Vec<f64>, f64, Vec<Sample>, Vec<Sample>) {
         output_interval: Some(0.005),
         ..Options::default()
     };
-    let r = Solver::CvodeBdf.simulate_ode(&mut sys, 0.0, &x0, &o, None);
+    let mut rec = Recorder {
+        inner: &mut sys,
+        calls: Vec::new(),
+        modes: Vec::new(),
+    };
+    let r = Solver::CvodeBdf.simulate_ode(&mut rec, 0.0, &x0, &o, None);
     assert!(r.error.is_none());
+    let (mut calls, modes) = (rec.calls, rec.modes);
     let n = sys.model().ode_len();
     let samples: Vec<Sample> = r
         .trajectory
@@ -141,11 +160,57 @@ fn settled_car() -> (Model, Vec<f64>, f64, Vec<Sample>, Vec<Sample>) {
     let mut rec = Recorder {
         inner: &mut sys,
         calls: Vec::new(),
+        modes,
     };
     let r2 = Solver::CvodeBdf.simulate_ode(&mut rec, 6.0, &r.final_state[..n], &o2, None);
     assert!(r2.error.is_none() && r2.events.is_empty());
-    let calls = rec.calls;
-    (sys.into_model(), r.final_state, 6.0, samples, calls)
+    calls.extend(rec.calls);
+    let modes = rec.modes;
+    let m = sys.into_model();
+    let last = m.modes();
+    (
+        m,
+        r.final_state,
+        6.0,
+        samples,
+        Recorded { calls, modes, last },
+    )
+}
+
+/// Right-hand sides recorded from a CVODE run (see [`settled_car`]).
+struct Recorded {
+    calls: Vec<Call>,
+    modes: Vec<(Vec<u32>, Vec<u32>)>,
+    /// The modes the model is left in (restored after a replay).
+    last: (Vec<u32>, Vec<u32>),
+}
+
+impl Recorded {
+    /// Evaluate call `k` on `m`, switching the model's modes first when call `k` was made in
+    /// other modes than the previous one (`*mode` tracks the modes `m` is in).
+    fn eval(&self, m: &mut Model, k: usize, mode: &mut usize, dx: &mut [f64], alg: &mut [f64]) {
+        let (t, x, mk) = &self.calls[k];
+        if *mk != *mode {
+            let (f, c) = &self.modes[*mk];
+            m.set_modes(f, c);
+            *mode = *mk;
+        }
+        m.evaluate(
+            black_box(*t),
+            black_box(x),
+            None,
+            EvalOut {
+                deriv: dx,
+                alg,
+                switches: None,
+                outputs: None,
+            },
+        )
+        .unwrap();
+    }
+    fn restore(&self, m: &mut Model) {
+        m.set_modes(&self.last.0, &self.last.1);
+    }
 }
 
 /// CPU time this thread has run (ns), from `/proc/thread-self/schedstat` (Linux); `None`
@@ -163,7 +228,7 @@ fn thread_cpu_ns() -> Option<u64> {
 /// as many at a changing state by the thread's CPU time instead of wall time, and print the
 /// time per call (on a shared machine CPU time is not inflated by other processes' use of
 /// the cores; it still includes their cache pollution). Best of five rounds.
-fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample], calls: &[Sample]) {
+fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample], rec: &Recorded) {
     let Some(n_calls) = std::env::var("DYCURV_RHS_CPU")
         .ok()
         .and_then(|v| v.parse::<u64>().ok())
@@ -186,10 +251,14 @@ fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample], calls: &[S
         )
         .unwrap();
     };
+    let mut mode = usize::MAX;
     for (kind, label) in [
         (0, "same state"),
         (1, "state and time changing"),
-        (2, "the states CVODE visits, in its order"),
+        (
+            2,
+            "every rhs CVODE asks for on the curve entry 0-7 s, in its order",
+        ),
     ] {
         let mut best = f64::INFINITY;
         for _ in 0..5 {
@@ -202,8 +271,14 @@ fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample], calls: &[S
                         eval(m, samples[k].0, &samples[k].1);
                     }
                     _ => {
-                        k = (k + 1) % calls.len();
-                        eval(m, calls[k].0, &calls[k].1);
+                        k = (k + 1) % rec.calls.len();
+                        let (ts, xs, mk) = &rec.calls[k];
+                        if *mk != mode {
+                            let (f, c) = &rec.modes[*mk];
+                            m.set_modes(f, c);
+                            mode = *mk;
+                        }
+                        eval(m, *ts, xs);
                     }
                 }
             }
@@ -211,15 +286,18 @@ fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample], calls: &[S
             best = best.min(dt);
         }
         println!("rhs CPU time per call ({label}): {best:.0} ns");
+        rec.restore(m);
+        mode = usize::MAX;
     }
 }
 
 fn bench_model(c: &mut Criterion) {
-    let (mut m, x, t, samples, calls) = settled_car();
-    rhs_cpu_time(&mut m, &x, t, &samples, &calls);
+    let (mut m, x, t, samples, rec) = settled_car();
+    rhs_cpu_time(&mut m, &x, t, &samples, &rec);
     println!(
-        "rhs calls CVODE makes over 1 s of settled curving: {}",
-        calls.len()
+        "rhs calls CVODE makes on the curve entry 0-7 s: {} in {} mode combinations",
+        rec.calls.len(),
+        rec.modes.len()
     );
     let n = m.ode_len();
     let mut dx = vec![0.0; n];
@@ -242,24 +320,14 @@ fn bench_model(c: &mut Criterion) {
     });
     // The same car at a new time and state on every call (cycling through 5 ms samples of the
     // settled run): the path and frames are re-evaluated and the normal-force iteration starts
-    // from the previous call's solution, as in an integration step. Then the calls CVODE made
-    // over 1 s of settled curving, replayed in its order (times and states as the integrator
-    // visits them: predictor, Newton iterates, error-test retries).
-    for (name, seq) in [
-        (
-            "rhs 42-state car (state and time changing every call)",
-            &samples,
-        ),
-        (
-            "rhs 42-state car (the states CVODE visits, in its order)",
-            &calls,
-        ),
-    ] {
-        let mut k = 0;
-        c.bench_function(name, |b| {
+    // from the previous call's solution, as in an integration step.
+    let mut k = 0;
+    c.bench_function(
+        "rhs 42-state car (state and time changing every call)",
+        |b| {
             b.iter(|| {
-                k = (k + 1) % seq.len();
-                let (ts, xs) = &seq[k];
+                k = (k + 1) % samples.len();
+                let (ts, xs) = &samples[k];
                 m.evaluate(
                     black_box(*ts),
                     black_box(xs),
@@ -273,8 +341,22 @@ fn bench_model(c: &mut Criterion) {
                 )
                 .unwrap();
             })
-        });
-    }
+        },
+    );
+    // Every right-hand side CVODE asked for on the curve entry from 0 to 7 s, replayed in its
+    // order (predictor, Newton iterates, error-test retries, across the mode changes, which
+    // are applied as they occurred: a handful of calls out of over a thousand).
+    let (mut k, mut mode) = (0, usize::MAX);
+    c.bench_function(
+        "rhs 42-state car (every rhs CVODE asks for on the curve entry, in its order)",
+        |b| {
+            b.iter(|| {
+                k = (k + 1) % rec.calls.len();
+                rec.eval(&mut m, k, &mut mode, &mut dx, &mut alg);
+            })
+        },
+    );
+    rec.restore(&mut m);
     let mut sys = MbsSystem::new(m, JacobianMode::Dense);
     let mut fx = vec![0.0; n];
     sys.rhs(t, &x, &mut fx).unwrap();
