@@ -16,19 +16,17 @@
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use dycurv::commands::SolverChoice;
-use dycurv::simulation::{prepare, scenario, simulate};
+use dycurv::simulation::{build_vehicle, prepare, scenario, simulate, BuiltVehicle};
 use dycurv_multibody::{EvalOut, JacobianMode, MbsSystem, Model};
 use dycurv_rail::creep::{
     CreepCoefficients, CreepLaw, CreepModel, Creepages, LoadScaling, NominalPatch,
 };
-use dycurv_rail::track::Track;
-use dycurv_rail::vehicle::{self, BuildOptions};
+use dycurv_rail::vehicle;
 use dycurv_solvers::{
     EvalError, HybridModel, OdeModel, Options, Solver, StateMut, SwitchInfo, Transition,
 };
 use std::hint::black_box;
 use std::path::Path;
-use std::sync::Arc;
 use std::time::Instant;
 
 const MODEL: &str = "models/conventional-new-aar.ron";
@@ -114,23 +112,10 @@ impl HybridModel for Recorder<'_> {
 /// for on the curve entry from t = 0 to 7 s (time, state and the modes then), for evaluations
 /// in the order an integrator makes them.
 fn settled_car() -> (Model, Vec<f64>, f64, Vec<Sample>, Recorded) {
-    let p = Path::new(MODEL);
     let scn = scenario::load(Path::new(SCENARIO)).unwrap();
-    let def = vehicle::load(p).unwrap();
-    let g = vehicle::contact_geometry(&def, p).unwrap();
-    let track = Arc::new(Track::new(scn.track.clone()).unwrap());
-    let (m, parts) = vehicle::build(
-        &def,
-        p,
-        g,
-        track,
-        dycurv_multibody::SpeedProfile::Constant(scn.speed),
-        scn.lead_start - 8.382,
-        BuildOptions {
-            locate_friction_kinks: true,
-        },
-    )
-    .unwrap();
+    let BuiltVehicle {
+        model: m, parts, ..
+    } = build_vehicle(Path::new(MODEL), &scn, true).unwrap();
     let x0 = vehicle::centred_state(&m, &parts, scn.speed);
     let mut sys = MbsSystem::new(m, JacobianMode::Dense);
     sys.model_mut().init_modes(0.0, &x0).unwrap();

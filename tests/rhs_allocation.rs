@@ -3,15 +3,13 @@
 //! included) work in buffers owned by the model. Checked with a counting global allocator that
 //! counts only the allocations of the thread that asks for it.
 
-use dycurv::simulation::scenario;
+use dycurv::simulation::{build_vehicle, scenario, BuiltVehicle};
 use dycurv_multibody::{EvalOut, JacobianMode, MbsSystem, Model};
-use dycurv_rail::track::Track;
-use dycurv_rail::vehicle::{self, BuildOptions};
+use dycurv_rail::vehicle;
 use dycurv_solvers::{HybridModel, OdeModel, Options, Solver};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
-use std::sync::Arc;
 
 struct Counting;
 
@@ -68,25 +66,10 @@ const SCENARIO: &str = "models/scenarios/curve-entry-10deg.ron";
 /// The baseline car run into the constant-radius curve (CVODE to t = 6 s), with the samples of
 /// its last 40 ms.
 fn settled_car() -> (MbsSystem, Vec<(f64, Vec<f64>)>) {
-    let p = Path::new(MODEL);
     let scn = scenario::load(Path::new(SCENARIO)).unwrap();
-    let def = vehicle::load(p).unwrap();
-    let g = vehicle::contact_geometry(&def, p).unwrap();
-    let track = Arc::new(Track::new(scn.track.clone()).unwrap());
-    let stations = vehicle::wheelset_stations(&def, p).unwrap();
-    let lead = stations.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let (m, parts) = vehicle::build(
-        &def,
-        p,
-        g,
-        track,
-        dycurv_multibody::SpeedProfile::Constant(scn.speed),
-        scn.lead_start - lead,
-        BuildOptions {
-            locate_friction_kinks: true,
-        },
-    )
-    .unwrap();
+    let BuiltVehicle {
+        model: m, parts, ..
+    } = build_vehicle(Path::new(MODEL), &scn, true).unwrap();
     let x0 = vehicle::centred_state(&m, &parts, scn.speed);
     let mut sys = MbsSystem::new(m, JacobianMode::Dense);
     sys.model_mut().init_modes(0.0, &x0).unwrap();
