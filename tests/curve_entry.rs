@@ -2,32 +2,21 @@
 //! files, checked against the report's published values and against solver agreement.
 
 use dycurv::commands::SolverChoice;
-use dycurv::output::RunDir;
-use dycurv::simulation::summary::{write_outputs, Summary};
+use dycurv::simulation::summary::Summary;
 use dycurv::simulation::{scenario, simulate, RunData};
-use dycurv_multibody::units::UnitSystem;
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+mod common;
 
 const SCENARIO: &str = "models/scenarios/curve-entry-10deg.ron";
 
 fn run(model: &str, solver: SolverChoice) -> (RunData, Summary) {
-    let scn = scenario::load(Path::new(SCENARIO)).expect("scenario");
-    let data = simulate(Path::new(model), scn, solver, None, None, None).expect("run");
-    assert!(
-        data.result.error.is_none(),
-        "{model} with {solver:?}: {:?}",
-        data.result.error.as_ref().map(|e| e.to_string())
-    );
-    // one folder per call: tests run in parallel and may run the same car
-    static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-    let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-    let dir: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
-        "curve-entry-{}-{solver:?}-{k}",
+    let data = common::simulate_file(model, Path::new(SCENARIO), solver);
+    let name = format!(
+        "curve-entry-{}-{solver:?}",
         Path::new(model).file_stem().unwrap().to_string_lossy()
-    ));
-    let mut rd = RunDir::create(&dir, "test").expect("run dir");
-    let s = write_outputs(&data, UnitSystem::Us, &mut rd, model).expect("outputs");
-    rd.finish().expect("finish");
+    );
+    let s = common::summarise(&data, &name);
     (data, s)
 }
 
@@ -314,20 +303,9 @@ fn steady_state_belongs_to_the_main_curve_when_the_track_goes_on() {
     let summary_of = |name: &str, duration: &str| {
         let p = dir.join(format!("{name}.ron"));
         std::fs::write(&p, with_exit.replace("duration: 9.0", duration)).unwrap();
-        let scn = scenario::load(&p).expect("scenario");
-        let data = simulate(
-            Path::new("models/conventional-new-aar.ron"),
-            scn,
-            SolverChoice::Cvode,
-            None,
-            None,
-            None,
-        )
-        .expect("run");
-        assert!(data.result.error.is_none(), "{name}");
-        let mut rd = RunDir::create(dir.join(name), "test").unwrap();
-        let s = write_outputs(&data, UnitSystem::Us, &mut rd, "conventional").unwrap();
-        rd.finish().unwrap();
+        let data =
+            common::simulate_file("models/conventional-new-aar.ron", &p, SolverChoice::Cvode);
+        let s = common::summarise(&data, name);
         (data, s)
     };
     let (_, reference) = run("models/conventional-new-aar.ron", SolverChoice::Cvode);

@@ -13,11 +13,10 @@
 //! vehicle 95 800 lb).
 
 use dycurv::commands::SolverChoice;
-use dycurv::output::RunDir;
-use dycurv::simulation::summary::write_outputs;
-use dycurv::simulation::{scenario, simulate, RunData};
-use dycurv_multibody::units::UnitSystem;
+use dycurv::simulation::RunData;
 use std::path::{Path, PathBuf};
+
+mod common;
 
 const MODEL: &str = "models/conventional-heumann.ron";
 const SPEED: f64 = 45.0; // ft/s
@@ -32,14 +31,7 @@ fn run(name: &str, irregularity: &str, lead_start: f64, duration: f64) -> RunDat
     );
     let path: PathBuf = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}.ron"));
     std::fs::write(&path, text).unwrap();
-    let scn = scenario::load(&path).expect("scenario");
-    let data = simulate(Path::new(MODEL), scn, SolverChoice::Cvode, None, None, None).expect("run");
-    assert!(
-        data.result.error.is_none(),
-        "{name}: {:?}",
-        data.result.error.as_ref().map(|e| e.to_string())
-    );
-    data
+    common::simulate_file(MODEL, &path, SolverChoice::Cvode)
 }
 
 /// Net lateral force of all wheels on the rails, +y (left), N, at sample `k`.
@@ -151,24 +143,12 @@ fn slow_alignment_bump_loads_the_rails_with_the_centripetal_forces() {
 /// run's channels, in lb.
 #[test]
 fn summary_maxima_are_the_extremes_of_the_wheel_forces() {
-    let scn = scenario::load(Path::new(
-        "models/scenarios/curve-entry-10deg-irregular.ron",
-    ))
-    .expect("scenario");
-    let d = simulate(
-        Path::new("models/conventional-new-aar.ron"),
-        scn,
+    let d = common::simulate_file(
+        "models/conventional-new-aar.ron",
+        Path::new("models/scenarios/curve-entry-10deg-irregular.ron"),
         SolverChoice::Cvode,
-        None,
-        None,
-        None,
-    )
-    .expect("run");
-    assert!(d.result.error.is_none());
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("irregular-maxima");
-    let mut rd = RunDir::create(&dir, "test").unwrap();
-    let s = write_outputs(&d, UnitSystem::Us, &mut rd, "conventional-new-aar").unwrap();
-    rd.finish().unwrap();
+    );
+    let s = common::summarise(&d, "irregular-maxima");
     for (k, w) in s.wheelsets.iter().enumerate() {
         let c = |side: &str, q: &str| {
             d.channel(&format!("ws{}.contact.{side}.{q}", k + 1))
@@ -206,5 +186,4 @@ fn summary_maxima_are_the_extremes_of_the_wheel_forces() {
         // every wheel is unloaded somewhere on the irregular track but never lifts off
         assert!(m.l_over_v > 0.0 && m.unloading > 0.0 && m.vertical_force_min > 0.0);
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -55,3 +55,45 @@ pub fn conical_contact(
         load_scale: n,
     }
 }
+
+/// Run `model` on the scenario file `scenario` with `solver`, asserting that the run
+/// completed.
+pub fn simulate_file(
+    model: &str,
+    scenario: &std::path::Path,
+    solver: dycurv::commands::SolverChoice,
+) -> dycurv::simulation::RunData {
+    let scn = dycurv::simulation::scenario::load(scenario).expect("scenario");
+    let data =
+        dycurv::simulation::simulate(std::path::Path::new(model), scn, solver, None, None, None)
+            .expect("run");
+    assert!(
+        data.result.error.is_none(),
+        "{model} on {} with {solver:?}: {:?}",
+        scenario.display(),
+        data.result.error.as_ref().map(|e| e.to_string())
+    );
+    data
+}
+
+/// Write a run's outputs (US units) into a fresh folder `name-<k>` under the test target's
+/// temporary directory (one per call: tests run in parallel and may run the same car) and
+/// return its summary.
+pub fn summarise(
+    data: &dycurv::simulation::RunData,
+    name: &str,
+) -> dycurv::simulation::summary::Summary {
+    static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-{k}"));
+    let mut rd = dycurv::output::RunDir::create(&dir, "test").expect("run dir");
+    let s = dycurv::simulation::summary::write_outputs(
+        data,
+        dycurv_multibody::units::UnitSystem::Us,
+        &mut rd,
+        name,
+    )
+    .expect("outputs");
+    rd.finish().expect("finish");
+    s
+}
