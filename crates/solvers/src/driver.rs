@@ -620,19 +620,16 @@ impl<'p> Run<'p> {
     }
 
     fn at_stop<E: Engine>(&mut self, eng: &mut E) -> Result<(), Failure> {
-        let jumped = self.jump_conditions(eng)?;
+        // a state changed by the jump conditions is picked up by the restart below (CVODE and
+        // RK4 restart from it, IDA recomputes y' with CalcIC)
+        self.jump_conditions(eng)?;
         let fired = self.demanding(eng)?;
         let restarted = if fired.is_empty() {
             false
         } else {
             self.handle_event(eng, fired, EventKind::StopTime)?
         };
-        if jumped && !restarted {
-            // the state changed: CVODE and RK4 restart from it; IDA recomputes y' (CalcIC)
-            let target = self.clock.next().min(self.opts.t_end);
-            eng.restart(target)?;
-            self.reinits += 1;
-        } else if !restarted {
+        if !restarted {
             let target = self.clock.next().min(self.opts.t_end);
             eng.restart(target)?;
             self.reinits += 1;
@@ -641,18 +638,17 @@ impl<'p> Run<'p> {
     }
 
     /// The model's jump conditions at a stop time: `transition` with no fired guard. A state
-    /// change is recorded as a `StopTime` event without guards. Returns whether the state or
-    /// mode changed.
-    fn jump_conditions<E: Engine>(&mut self, eng: &mut E) -> Result<bool, Failure> {
+    /// change is recorded as a `StopTime` event without guards.
+    fn jump_conditions<E: Engine>(&mut self, eng: &mut E) -> Result<(), Failure> {
         if !eng.hybrid().jumps_at_stop_times() {
-            return Ok(false);
+            return Ok(());
         }
         let t = eng.t();
         let mode_before = mode_label(eng);
         let state_before = eng.y().to_vec();
         let tr = eng.transition(&[])?;
         if !(tr.mode_changed || tr.state_changed) {
-            return Ok(false);
+            return Ok(());
         }
         self.result.events.push(EventRecord {
             t,
@@ -667,7 +663,7 @@ impl<'p> Run<'p> {
             state_before,
             state_after: eng.y().to_vec(),
         });
-        Ok(true)
+        Ok(())
     }
 
     fn note_chatter(&mut self, t: f64, names: Vec<String>) -> Result<(), Failure> {
