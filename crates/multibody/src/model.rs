@@ -1054,6 +1054,14 @@ impl Model {
         let mut kinematics_done = false;
         let mut notes = Vec::new();
         for i in 0..self.bodies.len() {
+            if self.bodies[i]
+                .dirs
+                .iter()
+                .any(|d| matches!(d, DirKind::Prescribed { .. }))
+            {
+                // carried by its constraint (a wheelset on the rails): see the doc comment
+                continue;
+            }
             let si = s + self.bodies[i].def.station;
             let tol = 1e-9 * (1.0 + si.abs());
             for bp in self.path.breakpoints(si - tol, si + tol) {
@@ -1070,13 +1078,6 @@ impl Model {
                 let z_b = k.height + k.q[2];
                 let y_rel = k.q[1] - k.frame.bank_axis_y;
                 let b = &self.bodies[i];
-                if b.dirs
-                    .iter()
-                    .any(|d| matches!(d, DirKind::Prescribed { .. }))
-                {
-                    // carried by its constraint (a wheelset on the rails): see the doc comment
-                    continue;
-                }
                 let mut changed = Vec::new();
                 for (d, dv) in [
                     (Dir::Y, wx * z_b),
