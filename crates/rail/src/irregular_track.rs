@@ -53,13 +53,8 @@ impl IrregularTrack {
             ));
         }
         let a0 = track.alignment(0.0);
-        let mut kinks = track
-            .spec()
-            .alignment
-            .as_ref()
-            .map(|a| a.prepare().second_derivative_jumps())
-            .unwrap_or_default();
-        kinks.sort_by(|x, y| x.0.total_cmp(&y.0));
+        // a table's two ends, in order
+        let kinks = track.alignment_second_derivative_jumps();
         Ok(IrregularTrack {
             track,
             half_distance,

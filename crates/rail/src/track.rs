@@ -1177,6 +1177,15 @@ impl Track {
         self.cross_level_fn.as_ref().map_or([0.0; 4], |f| f.eval(s))
     }
 
+    /// Arc lengths where the alignment's second derivative jumps, with the jump (see
+    /// [`IrregularityFn::second_derivative_jumps`]); empty without an alignment.
+    pub fn alignment_second_derivative_jumps(&self) -> Vec<(f64, f64)> {
+        self.alignment_fn
+            .as_ref()
+            .map(IrregularityFn::second_derivative_jumps)
+            .unwrap_or_default()
+    }
+
     /// Whether the track has an alignment or cross-level irregularity.
     pub fn has_irregularities(&self) -> bool {
         self.alignment_fn.is_some() || self.cross_level_fn.is_some()
