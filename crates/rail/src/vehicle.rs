@@ -725,6 +725,32 @@ pub fn build(
         Quantity::Damping,
     )?;
     let mut elements: Vec<ElementDef> = Vec::new();
+    // steering gains: finite, and with the linkage they act through (B-19 offsets in series
+    // with k_b2, B-20 with k_s2): without it they would silently do nothing
+    for (name, gains) in [("g", &t.steering.g[..]), ("h", &t.steering.h[..])] {
+        if let Some((i, v)) = gains.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(invalid(
+                &format!("truck.steering.{name}[{i}]"),
+                format!("{v} is not finite"),
+            ));
+        }
+    }
+    if t.steering.g.iter().any(|&v| v != 0.0) && kb2 == 0.0 && cb2 == 0.0 {
+        return Err(invalid(
+            "truck.steering.g",
+            "curvature gains act through the interaxle bending linkage, but \
+             truck.interaxle.bending and bending_damping are both zero"
+                .into(),
+        ));
+    }
+    if t.steering.h.iter().any(|&v| v != 0.0) && ks2 == 0.0 && cs2 == 0.0 {
+        return Err(invalid(
+            "truck.steering.h",
+            "cant-deficiency gains act through the interaxle shear linkage, but \
+             truck.interaxle.shear and shear_damping are both zero"
+                .into(),
+        ));
+    }
     for (ti, p) in def.trucks.iter().enumerate() {
         let tn = p.name.as_str();
         let st = c.v(
@@ -760,40 +786,6 @@ pub fn build(
         }
         let gg = t.steering.g;
         let hh = t.steering.h;
-        for (i, v) in gg.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(invalid(
-                    &format!("truck.steering.g[{i}]"),
-                    format!("{v} is not finite"),
-                ));
-            }
-        }
-        for (i, v) in hh.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(invalid(
-                    &format!("truck.steering.h[{i}]"),
-                    format!("{v} is not finite"),
-                ));
-            }
-        }
-        // the gains act through the interaxle linkages (B-19 offsets in series with k_b2,
-        // B-20 with k_s2): without the linkage they would silently do nothing
-        if gg.iter().any(|&v| v != 0.0) && kb2 == 0.0 && cb2 == 0.0 {
-            return Err(invalid(
-                "truck.steering.g",
-                "curvature gains act through the interaxle bending linkage, but \
-                 truck.interaxle.bending and bending_damping are both zero"
-                    .into(),
-            ));
-        }
-        if hh.iter().any(|&v| v != 0.0) && ks2 == 0.0 && cs2 == 0.0 {
-            return Err(invalid(
-                "truck.steering.h",
-                "cant-deficiency gains act through the interaxle shear linkage, but \
-                 truck.interaxle.shear and shear_damping are both zero"
-                    .into(),
-            ));
-        }
         if kb2 > 0.0 || cb2 > 0.0 {
             let (g1, g2, g3, g4, g5, g6) = (gg[0], gg[1], gg[2], gg[3], gg[4], gg[5]);
             let mut terms = vec![
