@@ -162,6 +162,24 @@ fn settled_car() -> (Model, Vec<f64>, f64, Vec<Sample>, Recorded) {
     )
 }
 
+/// One right-hand side of `m` at `(t, x)` into `dx` (algebraic unknowns solved into `alg`),
+/// its inputs hidden from the optimiser.
+#[inline]
+fn rhs_into(m: &mut Model, t: f64, x: &[f64], dx: &mut [f64], alg: &mut [f64]) {
+    m.evaluate(
+        black_box(t),
+        black_box(x),
+        None,
+        EvalOut {
+            deriv: dx,
+            alg,
+            switches: None,
+            outputs: None,
+        },
+    )
+    .unwrap();
+}
+
 /// Right-hand sides recorded from a CVODE run (see [`settled_car`]).
 struct Recorded {
     calls: Vec<Call>,
@@ -180,18 +198,7 @@ impl Recorded {
             m.set_modes(f, c);
             *mode = *mk;
         }
-        m.evaluate(
-            black_box(*t),
-            black_box(x),
-            None,
-            EvalOut {
-                deriv: dx,
-                alg,
-                switches: None,
-                outputs: None,
-            },
-        )
-        .unwrap();
+        rhs_into(m, *t, x, dx, alg);
     }
     fn restore(&self, m: &mut Model) {
         m.set_modes(&self.last.0, &self.last.1);
@@ -222,20 +229,6 @@ fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample], rec: &Reco
     };
     let mut dx = vec![0.0; m.ode_len()];
     let mut alg = vec![0.0; m.n_alg()];
-    let mut eval = |m: &mut Model, t: f64, x: &[f64]| {
-        m.evaluate(
-            black_box(t),
-            black_box(x),
-            None,
-            EvalOut {
-                deriv: &mut dx,
-                alg: &mut alg,
-                switches: None,
-                outputs: None,
-            },
-        )
-        .unwrap();
-    };
     let mut mode = usize::MAX;
     for (kind, label) in [
         (0, "same state"),
@@ -250,20 +243,14 @@ fn rhs_cpu_time(m: &mut Model, x: &[f64], t: f64, samples: &[Sample], rec: &Reco
             let (mut k, t0) = (0, thread_cpu_ns().unwrap_or(0));
             for _ in 0..n_calls {
                 match kind {
-                    0 => eval(m, t, x),
+                    0 => rhs_into(m, t, x, &mut dx, &mut alg),
                     1 => {
                         k = (k + 1) % samples.len();
-                        eval(m, samples[k].0, &samples[k].1);
+                        rhs_into(m, samples[k].0, &samples[k].1, &mut dx, &mut alg);
                     }
                     _ => {
                         k = (k + 1) % rec.calls.len();
-                        let (ts, xs, mk) = &rec.calls[k];
-                        if *mk != mode {
-                            let (f, c) = &rec.modes[*mk];
-                            m.set_modes(f, c);
-                            mode = *mk;
-                        }
-                        eval(m, *ts, xs);
+                        rec.eval(m, k, &mut mode, &mut dx, &mut alg);
                     }
                 }
             }
@@ -288,20 +275,7 @@ fn bench_model(c: &mut Criterion) {
     let mut dx = vec![0.0; n];
     let mut alg = vec![0.0; m.n_alg()];
     c.bench_function("rhs 42-state car (two-point contact, curve)", |b| {
-        b.iter(|| {
-            m.evaluate(
-                black_box(t),
-                black_box(&x),
-                None,
-                EvalOut {
-                    deriv: &mut dx,
-                    alg: &mut alg,
-                    switches: None,
-                    outputs: None,
-                },
-            )
-            .unwrap();
-        })
+        b.iter(|| rhs_into(&mut m, t, &x, &mut dx, &mut alg))
     });
     // The same car at a new time and state on every call (cycling through 5 ms samples of the
     // settled run): the path and frames are re-evaluated and the normal-force iteration starts
@@ -313,18 +287,7 @@ fn bench_model(c: &mut Criterion) {
             b.iter(|| {
                 k = (k + 1) % samples.len();
                 let (ts, xs) = &samples[k];
-                m.evaluate(
-                    black_box(*ts),
-                    black_box(xs),
-                    None,
-                    EvalOut {
-                        deriv: &mut dx,
-                        alg: &mut alg,
-                        switches: None,
-                        outputs: None,
-                    },
-                )
-                .unwrap();
+                rhs_into(&mut m, *ts, xs, &mut dx, &mut alg);
             })
         },
     );
