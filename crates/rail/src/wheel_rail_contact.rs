@@ -562,31 +562,38 @@ impl WheelRailContact {
         n
     }
 
-    /// Contact force, moment and work of one patch at normal force `nk`, with the derivatives
-    /// of force and moment with respect to `nk`: analytic where the creep law provides them
+    /// Contact force and creep forces of one patch at normal force `nk`, with their
+    /// derivative with respect to `nk`: analytic where the creep law provides it
     /// ([`LoadedPatch::forces_with_load_derivative`]), otherwise a forward difference with
     /// increment `1e-7` times the load scale.
     #[inline]
-    fn patch_force_d(&self, p: &Patch, nk: f64) -> (PatchOut, Vector3<f64>, Vector3<f64>) {
+    fn patch_force_d(&self, p: &Patch, nk: f64) -> (PatchOut, PatchOut) {
         let law = if p.flange { &self.flange } else { &self.tread };
+        let fr = &p.frame;
         if let (c, Some(dc)) = law.forces_with_load_derivative(&p.xi, nk) {
-            let fr = &p.frame;
             let out = PatchOut {
                 force: patch_frame_force(fr, nk, &c),
                 creep: c,
             };
-            let dforce = patch_frame_force(fr, 1.0, &dc);
-            let dmoment = fr.normal * dc.mz;
-            return (out, dforce, dmoment);
+            let d = PatchOut {
+                force: patch_frame_force(fr, 1.0, &dc),
+                creep: dc,
+            };
+            return (out, d);
         }
         let out = self.patch_force(p, nk);
         let h = 1e-7 * self.p.load_scale;
         let op = self.patch_force(p, nk + h);
-        (
-            out,
-            (op.force - out.force) / h,
-            (op.moment(p) - out.moment(p)) / h,
-        )
+        let inv_h = 1.0 / h;
+        let d = PatchOut {
+            force: (op.force - out.force) * inv_h,
+            creep: CreepForces {
+                fx: (op.creep.fx - out.creep.fx) * inv_h,
+                fy: (op.creep.fy - out.creep.fy) * inv_h,
+                mz: (op.creep.mz - out.creep.mz) * inv_h,
+            },
+        };
+        (out, d)
     }
 
     /// Jacobian of the residuals with respect to the normal forces from each active patch's
@@ -596,7 +603,7 @@ impl WheelRailContact {
         &self,
         patches: &[Patch; 4],
         slots: &[Slot; 4],
-        d: &[(Vector3<f64>, Vector3<f64>); 4],
+        d: &[PatchOut; 4],
     ) -> [[f64; 4]; 4] {
         let inv = 1.0 / self.p.load_scale;
         let mut j = [[0.0; 4]; 4];
@@ -606,9 +613,10 @@ impl WheelRailContact {
                 j[c][c] = inv;
                 continue;
             }
-            let (df, dm) = d[c];
+            let df = d[c].force;
             let dfz = df.z * inv;
-            let dmx = (p.rho.cross(&df).x + dm.x) * inv; // dm.x = 0 for the analytic laws
+            // the spin moment acts about the patch normal, which has no x component
+            let dmx = p.rho.cross(&df).x * inv;
             let dfy = df.y * inv;
             let side = if p.side == Side::Left { 0 } else { 1 };
             for i in 0..4 {
@@ -632,14 +640,14 @@ impl WheelRailContact {
         n: &[f64; 4],
         derivatives: bool,
         out: &mut [PatchOut; 4],
-        d: &mut [(Vector3<f64>, Vector3<f64>); 4],
+        d: &mut [PatchOut; 4],
     ) {
         for k in 0..4 {
             if patches[k].active {
                 if derivatives {
-                    let (o, df, dm) = self.patch_force_d(&patches[k], n[k]);
+                    let (o, dk) = self.patch_force_d(&patches[k], n[k]);
                     out[k] = o;
-                    d[k] = (df, dm);
+                    d[k] = dk;
                 } else {
                     out[k] = self.patch_force(&patches[k], n[k]);
                 }
@@ -648,7 +656,7 @@ impl WheelRailContact {
     }
 
     /// Solve the normal forces by Newton's method from `start`. Converged when every scaled
-    /// residual is below 1e-13.
+    /// residual is below [`NEWTON_TOLERANCE`], measured or predicted.
     ///
     /// The Jacobian is formed (from the patch-force derivatives) and factored at the start;
     /// later iterates reuse it (chord steps, forces only) as long as each step reduces the
@@ -656,6 +664,16 @@ impl WheelRailContact {
     /// step contracted less. From a warm start the first step leaves a residual of about
     /// 1e-12 and the chord step from there one at rounding level, so the forces need their
     /// derivatives once per evaluation; from a cold start the iteration is full Newton.
+    ///
+    /// Last step: once a chord step has been taken, the contraction `theta = |r_k| / |r_k-1|`
+    /// is known, and the residual after the next chord step is predicted as
+    /// `2 theta |r_k|` (a chord step with a Jacobian whose error is proportional to the
+    /// distance already travelled contracts at least as fast as the step before; the factor 2
+    /// is margin). When that prediction is below the tolerance, the step is taken and the
+    /// forces at the new normal forces are formed to first order from the patch-force
+    /// derivatives already at hand, instead of evaluating the creep laws again: the named
+    /// approximation is that the returned forces equal the creep laws at the returned normal
+    /// forces to within the predicted residual (below 1e-13 of the load scale).
     #[allow(clippy::too_many_arguments)]
     fn newton(
         &self,
@@ -670,19 +688,22 @@ impl WheelRailContact {
         let slots = self.slots(mode, patches);
         let mut lu: Option<Lu4> = None;
         let mut prev_norm = f64::INFINITY;
-        let mut d = [(Vector3::zeros(), Vector3::zeros()); 4];
+        let mut d = [PatchOut::default(); 4];
         for _iter in 0..40 {
             let fresh = lu.is_none();
             self.patch_results(patches, n, fresh, out, &mut d);
             let r = self.assemble(ctx, own, patches, &slots, loads, n, out);
             let norm = r.iter().map(|v| v.abs()).fold(0.0, f64::max);
-            if norm < 1e-13 {
+            if norm < NEWTON_TOLERANCE {
                 return Ok(());
             }
             if !norm.is_finite() {
                 break;
             }
-            if !fresh && norm > CHORD_CONTRACTION * prev_norm {
+            let contraction = norm / prev_norm;
+            // the step about to be taken reuses the Jacobian of an earlier iterate
+            let chord = !fresh && contraction <= CHORD_CONTRACTION;
+            if !fresh && !chord {
                 // the chord step contracted too little: a new Jacobian at this iterate
                 self.patch_results(patches, n, true, out, &mut d);
                 lu = None;
@@ -711,6 +732,19 @@ impl WheelRailContact {
                     "{}: normal-force iteration diverged",
                     self.name
                 )));
+            }
+            if chord && PREDICTION_MARGIN * 2.0 * contraction * norm < NEWTON_TOLERANCE {
+                // predicted converged: forces at the new normal forces to first order
+                for k in 0..4 {
+                    if patches[k].active {
+                        let s = -dn[k];
+                        out[k].force += d[k].force * s;
+                        out[k].creep.fx += d[k].creep.fx * s;
+                        out[k].creep.fy += d[k].creep.fy * s;
+                        out[k].creep.mz += d[k].creep.mz * s;
+                    }
+                }
+                return Ok(());
             }
             prev_norm = norm;
         }
@@ -773,6 +807,13 @@ enum Slot {
 /// iterate) must reduce the residual norm of the normal-force equations; a step that
 /// contracts less makes the next step form a new Jacobian.
 const CHORD_CONTRACTION: f64 = 1e-2;
+
+/// Convergence tolerance of the normal-force iteration: largest scaled residual (force
+/// residuals over the load scale, the rail equation's likewise).
+const NEWTON_TOLERANCE: f64 = 1e-13;
+
+/// Safety factor on the predicted residual of the last chord step (see `newton`).
+const PREDICTION_MARGIN: f64 = 10.0;
 
 /// LU factors of a 4x4 matrix (Gaussian elimination with partial pivoting), for solves with
 /// several right-hand sides.

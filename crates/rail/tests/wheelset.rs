@@ -316,3 +316,75 @@ fn initial_mode_counts_the_clearance_to_rounding_as_two_point() {
     let l = mode_at(&mut m, -yfc);
     assert!(l.contains("R2pt"), "{l}");
 }
+
+/// Successive right-hand sides start the normal-force iteration from the previous solution,
+/// as an integrator's calls do, and may finish it with a first-order force update (see
+/// `WheelRailContact::newton`). Whatever the start, the forces returned must satisfy the DAE
+/// form's equations, whose residual evaluates the creep laws afresh at the returned normal
+/// forces, and must equal the cold-started solution: checked in tread and in two-point contact
+/// for steps from rounding level to a large one.
+#[test]
+fn warm_started_normal_forces_satisfy_the_dae_equations() {
+    let yfc = 0.008;
+    let mut sys = MbsSystem::new(
+        free_wheelset(10.0, 0.05, Some((yfc, 1.2, 0.015, 0.025))),
+        JacobianMode::Dense,
+    );
+    let iy = sys.model().q_index(0, Dir::Y).unwrap();
+    let nq = sys.model().nq();
+    let tread = vec![0.003, 0.002, 0.01, -0.02, 10.0 / R0 + 0.05, 1e-5, -2e-5];
+    let mut two_point = tread.clone();
+    two_point[iy] = yfc;
+    let eval = |m: &mut Model, x: &[f64], alg: &mut [f64]| {
+        let mut dx = vec![0.0; x.len()];
+        m.evaluate(
+            0.0,
+            x,
+            None,
+            EvalOut {
+                deriv: &mut dx,
+                alg,
+                switches: None,
+                outputs: None,
+            },
+        )
+        .unwrap();
+        dx
+    };
+    for (name, x0) in [("tread", tread), ("two-point", two_point)] {
+        let m = sys.model_mut();
+        m.init_modes(0.0, &x0).unwrap();
+        let na = m.n_alg();
+        let mut previous = vec![0.0; na];
+        eval(m, &x0, &mut previous);
+        let load = previous.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        assert!(load > 1e3, "{name}: normal forces {previous:?}");
+        for step in [1e-12, 1e-8, 1e-6, 1e-4] {
+            // every velocity moved by `step` relative (positions kept: the mode stays)
+            let mut x1 = x0.clone();
+            for v in x1.iter_mut().skip(nq) {
+                *v += step * (1.0 + v.abs());
+            }
+            let mut warm = previous.clone();
+            let dx = eval(sys.model_mut(), &x1, &mut warm);
+            let mut cold = vec![0.0; na];
+            eval(sys.model_mut(), &x1, &mut cold);
+            for (w, c) in warm.iter().zip(&cold) {
+                assert!(
+                    (w - c).abs() <= 1e-10 * load,
+                    "{name}, step {step}: {warm:?} vs {cold:?}"
+                );
+            }
+            let mut y = x1.clone();
+            y.extend_from_slice(&warm);
+            let mut yp = dx;
+            yp.extend(std::iter::repeat_n(0.0, na));
+            let mut res = vec![0.0; y.len()];
+            dycurv_solvers::DaeModel::residual(&mut sys, 0.0, &y, &yp, &mut res).unwrap();
+            for (i, r) in res.iter().enumerate() {
+                // a force update left out would leave about 1e-10 here
+                assert!(r.abs() < 1e-12, "{name}, step {step}: residual {i} = {r}");
+            }
+        }
+    }
+}
