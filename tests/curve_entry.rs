@@ -323,3 +323,52 @@ fn steady_state_belongs_to_the_main_curve_when_the_track_goes_on() {
     assert_eq!(s.steady_state["settled"].as_bool(), Some(false));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The conventional car with its contact geometry given as user-supplied functions
+/// (`profiles/aar-new-worn-rail.functions.ron`, sampled from the computed tables of the spec
+/// the shipped car uses, at the table step on the flange) runs the baseline curve entry as the
+/// shipped car does: one geometry by two input paths gives the same flanging-wheel force and
+/// work within 0.1 %, and the same flange-contact time within 1 ms.
+#[test]
+fn user_supplied_contact_functions_reproduce_the_computed_geometry() {
+    let shipped = "models/conventional-new-aar.ron";
+    let text = std::fs::read_to_string(shipped).unwrap();
+    let functions = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("profiles/aar-new-worn-rail.functions.ron")
+        .canonicalize()
+        .unwrap();
+    let spec = "Spec(\"../profiles/aar-new-worn-rail.geometry.ron\")";
+    assert!(
+        text.contains(spec),
+        "the shipped car's geometry line changed"
+    );
+    let model = Path::new(env!("CARGO_TARGET_TMPDIR")).join("conventional-functions.ron");
+    std::fs::write(
+        &model,
+        text.replace(
+            spec,
+            &format!("Functions({:?})", functions.display().to_string()),
+        ),
+    )
+    .unwrap();
+    let (_, a) = run(shipped, SolverChoice::Cvode);
+    let (_, b) = run(model.to_str().unwrap(), SolverChoice::Cvode);
+    let (fa, fb) = (
+        &a.flanging_wheel.lateral_force,
+        &b.flanging_wheel.lateral_force,
+    );
+    let (wa, wb) = (
+        &a.contact_work.leading_outer_wheel,
+        &b.contact_work.leading_outer_wheel,
+    );
+    for (what, x, y) in [
+        ("steady force", fa.steady_state, fb.steady_state),
+        ("peak force", fa.peak, fb.peak),
+        ("steady work", wa.steady_state, wb.steady_state),
+        ("peak work", wa.peak, wb.peak),
+    ] {
+        assert!(within(y, x, 1e-3), "{what}: functions {y} vs spec {x}");
+    }
+    let (ta, tb) = (first_lead_flange_contact(&a), first_lead_flange_contact(&b));
+    assert!((ta - tb).abs() < 1e-3, "flange contact at {tb} s vs {ta} s");
+}

@@ -932,10 +932,13 @@ fn write_example_functions() {
         )
     };
     let (tread, roll, z) = pick(t.branch(ContactMode::Tread).unwrap(), 8);
-    let (flange, roll_f, z_f) = pick(t.branch(ContactMode::LeftFlange).unwrap(), 4);
+    // the flange at the table step: near the two-point contact the flange functions are steep
+    // (the contact leaves the throat for the flange face within 0.005 in), and sampled every
+    // 0.01 in they change the baseline run's flanging-wheel work by 6 % (profiles/README.md)
+    let (flange, roll_f, z_f) = pick(t.branch(ContactMode::LeftFlange).unwrap(), 1);
     let f = ContactFunctions {
         name: "AAR 1-in-20 (new) on worn rail: example of user-supplied contact functions".into(),
-        description: Some("Sampled by dycurv from its own computed geometry of profiles/aar-new-worn-rail.geometry.ron (every 0.02 in on the tread, 0.01 in on the flange), to show the format: a user with functions from another tool (or digitised from the report's Figures 2.6-2.8) writes the same structure.".into()),
+        description: Some("Sampled by dycurv from its own computed geometry of profiles/aar-new-worn-rail.geometry.ron (every 0.02 in on the tread, every 0.0025 in, the table step, on the flange), to show the format: a user with functions from another tool (or digitised from the report's Figures 2.6-2.8) writes the same structure.".into()),
         units: u,
         interpolation: Interpolation::Pchip,
         contact_half_distance: None,
