@@ -1,6 +1,8 @@
 //! Regenerates the README's comparison with the DYCURV report (Table 3.3, new wheels, and the
 //! flange-contact times of sections 3.2 to 3.4): runs the three new-wheel baseline cars with
-//! CVODE on the baseline scenario and prints a Markdown table.
+//! CVODE on the baseline scenario and prints a Markdown table; then a second one with the
+//! settled front-truck wheelsets and the rear truck's first flange contact, against the values
+//! the report's text states (sections 3.2 to 3.4; its figures are lost).
 //!
 //! ```sh
 //! cargo run --release --example report_comparison
@@ -32,9 +34,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             [3480.0, 4310.0, 48.0, 55.0, 1.2],
         ),
     ];
+    // (label, report text: leading / trailing steady angle of attack (deg), leading / trailing
+    // steady excursion (in), rear truck's leading outer wheel first meets its flange (s));
+    // NaN where the text gives no number
+    let text = [
+        ("conventional", [0.33, 0.06, f64::NAN, f64::NAN, 2.250]),
+        ("self-steered radial", [0.162, 0.072, 0.325, 0.162, 2.375]),
+        ("forced-steered FSR I", [0.079, 0.079, 0.324, 0.223, 2.500]),
+    ];
+    let mut second = Vec::new();
     println!("| truck | quantity | report | dycurv | difference |");
     println!("|---|---|---:|---:|---:|");
-    for (model, label, rep) in cars {
+    for ((model, label, rep), (_, txt)) in cars.into_iter().zip(text) {
         let scn = scenario::load(Path::new("models/scenarios/curve-entry-10deg.ron"))?;
         let data = simulate(Path::new(model), scn, SolverChoice::Cvode, None, None, None)?;
         let dir = std::env::temp_dir().join(format!(
@@ -76,6 +87,58 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
         }
         println!("| {label} | leading outer wheel meets the flange (s) | {:.3} | {first:.3} | {:+.3} s |", rep[4], first - rep[4]);
+        let rear = s
+            .events
+            .iter()
+            .find(|e| e.wheelset == "ws3" && e.wheel_role == "outer")
+            .map(|e| e.t)
+            .unwrap_or(f64::INFINITY);
+        let ws = &s.wheelsets;
+        let rows = [
+            (
+                "leading wheelset angle of attack, steady (deg)",
+                txt[0],
+                ws[0].angle_of_attack_ss_deg,
+                3,
+            ),
+            (
+                "trailing wheelset angle of attack, steady (deg)",
+                txt[1],
+                ws[1].angle_of_attack_ss_deg,
+                3,
+            ),
+            (
+                "leading wheelset excursion, steady (in)",
+                txt[2],
+                ws[0].lateral_excursion_ss,
+                3,
+            ),
+            (
+                "trailing wheelset excursion, steady (in)",
+                txt[3],
+                ws[1].lateral_excursion_ss,
+                3,
+            ),
+        ];
+        for (q, r, d, p) in rows {
+            if r.is_finite() {
+                second.push(format!(
+                    "| {label} | {q} | {r:.p$} | {d:.p$} | {:+.0} % |",
+                    100.0 * (d - r) / r
+                ));
+            }
+        }
+        second.push(format!(
+            "| {label} | rear truck's leading outer wheel first meets the flange (s) | {:.3} | {rear:.3} | {:+.3} s |",
+            txt[4],
+            rear - txt[4]
+        ));
+    }
+    println!();
+    println!("| truck | quantity | report (text) | dycurv | difference |");
+    println!("|---|---|---:|---:|---:|");
+    for row in second {
+        println!("{row}");
     }
     Ok(())
 }
