@@ -1,5 +1,6 @@
 //! Speed of the pieces of the baseline curve entry (issue #6 targets): the 42-state car's
-//! right-hand side and Jacobian, a contact-geometry look-up, the creep law, and whole runs.
+//! right-hand side and Jacobian, its DAE residual and iteration matrix (the form IDA solves),
+//! a contact-geometry look-up, the creep law, and whole runs.
 //!
 //! ```sh
 //! cargo bench --bench curving
@@ -23,7 +24,7 @@ use dycurv_rail::creep::{
 };
 use dycurv_rail::vehicle;
 use dycurv_solvers::{
-    EvalError, HybridModel, OdeModel, Options, Solver, StateMut, SwitchInfo, Transition,
+    DaeModel, EvalError, HybridModel, OdeModel, Options, Solver, StateMut, SwitchInfo, Transition,
 };
 use std::hint::black_box;
 use std::path::Path;
@@ -330,6 +331,35 @@ fn bench_model(c: &mut Criterion) {
             })
         });
     }
+    // The DAE form IDA solves: the residual `F(t, y, y')` (normal forces and two-point rail
+    // constraints as algebraic unknowns, so no normal-force iteration inside) at the settled
+    // state with consistent `(y, y')`, and its iteration matrix `dF/dy + cj dF/dy'` by grouped
+    // differences (one residual per column group; `cj` as IDA would pass it at a 1 ms step).
+    let (y, yp) = dycurv_multibody::consistent_dae_start(&mut sys, t, &x).unwrap();
+    let nd = y.len();
+    let mut res = vec![0.0; nd];
+    c.bench_function("residual 42-state car (DAE form)", |b| {
+        b.iter(|| DaeModel::residual(&mut sys, black_box(t), &y, &yp, &mut res).unwrap())
+    });
+    DaeModel::residual(&mut sys, t, &y, &yp, &mut res).unwrap();
+    let mut jd = faer::Mat::<f64>::zeros(nd, nd);
+    let cj = 1.0 / 1e-3;
+    // first call probes the sparsity pattern (outside the timing)
+    assert!(sys.dae_jacobian(t, cj, &y, &yp, &res, jd.as_mut()).unwrap());
+    println!(
+        "DAE iteration matrix 42-state car: {} columns in {} groups",
+        nd,
+        sys.dae_jacobian_groups().unwrap_or(nd)
+    );
+    c.bench_function(
+        "DAE iteration matrix 42-state car (grouped differences)",
+        |b| {
+            b.iter(|| {
+                sys.dae_jacobian(black_box(t), cj, &y, &yp, &res, jd.as_mut())
+                    .unwrap();
+            })
+        },
+    );
 }
 
 fn bench_contact(c: &mut Criterion) {
