@@ -665,15 +665,17 @@ impl WheelRailContact {
     /// 1e-12 and the chord step from there one at rounding level, so the forces need their
     /// derivatives once per evaluation; from a cold start the iteration is full Newton.
     ///
-    /// Last step: once a chord step has been taken, the contraction `theta = |r_k| / |r_k-1|`
-    /// is known, and the residual after the next chord step is predicted as
-    /// `2 theta |r_k|` (a chord step with a Jacobian whose error is proportional to the
-    /// distance already travelled contracts at least as fast as the step before; the factor 2
-    /// is margin). When that prediction is below the tolerance, the step is taken and the
-    /// forces at the new normal forces are formed to first order from the patch-force
-    /// derivatives already at hand, instead of evaluating the creep laws again: the named
-    /// approximation is that the returned forces equal the creep laws at the returned normal
-    /// forces to within the predicted residual (below 1e-13 of the load scale).
+    /// Last step: once a step has been taken with the current Jacobian, its contraction
+    /// `theta = |r_k| / |r_k-1|` is known, and the residual after the next chord step is
+    /// predicted as `2 theta |r_k|` (after a Newton step that contracted by `theta`, the
+    /// Jacobian's error at the new iterate is about `2 theta` relative, and a chord step
+    /// contracts by that much). When [`PREDICTION_MARGIN`] times the prediction is below the
+    /// tolerance, the step is taken and the forces at the new normal forces are formed to
+    /// first order from the patch-force derivatives already at hand, instead of evaluating the
+    /// creep laws again: the named approximation is that the returned forces equal the creep
+    /// laws at the returned normal forces to within the predicted residual (below
+    /// [`NEWTON_TOLERANCE`] of the load scale; checked against the DAE residual in
+    /// `tests/wheelset.rs`).
     #[allow(clippy::too_many_arguments)]
     fn newton(
         &self,
