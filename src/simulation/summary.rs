@@ -21,6 +21,7 @@ fn display_quantity(q: dycurv_multibody::Quantity) -> Option<Quantity> {
         C::Moment => Quantity::Moment,
         C::Speed => Quantity::Speed,
         C::AngularRate => Quantity::AngularSpeed,
+        C::PerLength => Quantity::Curvature,
         C::WorkPerDistance => Quantity::WorkPerDistance,
         C::Power => Quantity::Power,
         C::Code => return None,

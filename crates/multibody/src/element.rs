@@ -510,6 +510,8 @@ pub enum Quantity {
     Speed,
     /// Angular rate (rad/s).
     AngularRate,
+    /// Reciprocal length (1/m): a curvature, a spin creepage.
+    PerLength,
     /// Work per unit distance (N).
     WorkPerDistance,
     /// Power (W).

@@ -894,7 +894,7 @@ impl Lu4 {
 
 /// Per-wheel output channels, in the order `reactions` writes them (nine per wheel, left wheel
 /// first, then the two net excursions).
-const WHEEL_OUTPUTS: [(&str, Quantity); 9] = [
+const WHEEL_OUTPUTS: [(&str, Quantity); 15] = [
     ("lateral_force", Quantity::Force),
     ("vertical_force", Quantity::Force),
     ("normal_tread", Quantity::Force),
@@ -904,6 +904,12 @@ const WHEEL_OUTPUTS: [(&str, Quantity); 9] = [
     ("work_tread", Quantity::WorkPerDistance),
     ("work_flange", Quantity::WorkPerDistance),
     ("work", Quantity::WorkPerDistance),
+    ("tread_xi_x", Quantity::Ratio),
+    ("tread_xi_y", Quantity::Ratio),
+    ("tread_xi_sp", Quantity::PerLength),
+    ("flange_xi_x", Quantity::Ratio),
+    ("flange_xi_y", Quantity::Ratio),
+    ("flange_xi_sp", Quantity::PerLength),
 ];
 
 impl ConstraintElement for WheelRailContact {
@@ -1039,7 +1045,7 @@ impl ConstraintElement for WheelRailContact {
         if let Some(o) = outputs {
             // per wheel: lateral force on the rail (positive outward), vertical force on the rail
             // (positive down), normal forces tread/flange, L/V, mode code, dissipated contact work
-            // tread/flange/total (positive), creep forces of the tread patch
+            // tread/flange/total (positive), creepages of the tread and flange patches
             for (i, side) in Side::BOTH.into_iter().enumerate() {
                 let (t, fl) = (2 * i, 2 * i + 1);
                 let lat = -(out[t].force.y + out[fl].force.y) * side.sign();
@@ -1058,6 +1064,18 @@ impl ConstraintElement for WheelRailContact {
                 o[base + 6] = -wt;
                 o[base + 7] = -wf;
                 o[base + 8] = -(wt + wf);
+                // creepages of the tread and flange patches in their patch frames (zero where
+                // the patch is not in contact)
+                for (j, k) in [t, fl].into_iter().enumerate() {
+                    let xi = if patches[k].active {
+                        patches[k].xi
+                    } else {
+                        Creepages::default()
+                    };
+                    o[base + 9 + 3 * j] = xi.xi_x;
+                    o[base + 10 + 3 * j] = xi.xi_y;
+                    o[base + 11 + 3 * j] = xi.xi_sp;
+                }
             }
             let (el, er) = self.excursions(ctx, own);
             o[2 * WHEEL_OUTPUTS.len()] = el;

@@ -388,3 +388,60 @@ fn warm_started_normal_forces_satisfy_the_dae_equations() {
         }
     }
 }
+
+/// The creepage output channels against the rigid-rolling kinematics of a conical wheelset
+/// running straight at speed `V` with spin `V / r0`, laterally offset by `y` and yawed by `psi`
+/// (small angles): the tread patches' longitudinal creepages are `-(+-) lambda y / r0` (the
+/// left wheel rolls on the larger radius), both lateral creepages `-psi` to first order
+/// (the contact point slips sideways at `V psi`), and the spins `-(+-) sin(delta) / r` with the
+/// patch normal tilted by the contact angle `delta = atan(lambda)`, opposite at the two wheels.
+/// The flange patches, not in contact, report zero.
+#[test]
+fn creepage_channels_follow_the_rolling_kinematics() {
+    let (v, lambda, y, psi) = (10.0, 0.05, 0.002, 0.001);
+    let mut m = free_wheelset(v, lambda, Some((0.008, 1.2, 0.015, 0.025)));
+    let x = vec![y, psi, 0.0, 0.0, v / R0, 0.0, 0.0];
+    m.init_modes(0.0, &x).unwrap();
+    let mut dx = vec![0.0; x.len()];
+    let mut alg = vec![0.0; m.n_alg()];
+    let mut out = vec![0.0; m.n_outputs()];
+    m.evaluate(
+        0.0,
+        &x,
+        None,
+        EvalOut {
+            deriv: &mut dx,
+            alg: &mut alg,
+            switches: None,
+            outputs: Some(&mut out),
+        },
+    )
+    .unwrap();
+    let names: Vec<String> = m.output_channels().iter().map(|c| c.name.clone()).collect();
+    let get = |n: &str| {
+        let i = names
+            .iter()
+            .position(|c| c.ends_with(n))
+            .unwrap_or_else(|| panic!("no channel {n} in {names:?}"));
+        out[i]
+    };
+    let delta = lambda.atan();
+    for (side, sign) in [("left", 1.0), ("right", -1.0)] {
+        let r = R0 + sign * lambda * y;
+        let xi_x = get(&format!("contact.{side}.tread_xi_x"));
+        let xi_y = get(&format!("contact.{side}.tread_xi_y"));
+        let xi_sp = get(&format!("contact.{side}.tread_xi_sp"));
+        assert!(
+            (xi_x - (-sign * lambda * y / R0)).abs() < 0.02 * lambda * y / R0,
+            "{side}: xi_x {xi_x}"
+        );
+        assert!((xi_y + psi).abs() < 0.02 * psi, "{side}: xi_y {xi_y}");
+        assert!(
+            (xi_sp + sign * delta.sin() / r).abs() < 0.02 * delta.sin() / r,
+            "{side}: xi_sp {xi_sp}"
+        );
+        for c in ["flange_xi_x", "flange_xi_y", "flange_xi_sp"] {
+            assert_eq!(get(&format!("contact.{side}.{c}")), 0.0, "{side} {c}");
+        }
+    }
+}
