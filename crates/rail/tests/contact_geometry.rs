@@ -1001,3 +1001,62 @@ fn readme_tables() {
         );
     }
 }
+
+/// A pair whose two-point contact puts the flange point on the straight flange face (a tight
+/// 0.5 in throat against a 0.4 in rail gauge corner). Depending on the flange thickness, the
+/// tread point at the jump is resolved either as a second contact or only as a local minimum
+/// just above the gap tolerance; the thicknesses below include both cases. Either way the two-point configuration must report the tread
+/// point's own geometry: its contact angle on the 1:20 cone and a rolling radius continuous
+/// with the tread rows just before the jump, while the flange point lies on the 70° face.
+#[test]
+fn two_point_tread_point_is_its_own_when_the_flange_touches_the_face() {
+    let dir = tmp_dir("face-two-point");
+    let mut rail = standard::WornRail::default();
+    rail.gauge.arcs = vec![(2.0 * INCH, 0.40), (0.4 * INCH, 0.0)];
+    let rail = standard::worn_rail(&rail).unwrap();
+    std::fs::write(
+        dir.join("worn-rail.profile"),
+        rail.to_native_string(LengthUnit::In, 10),
+    )
+    .unwrap();
+    std::fs::copy(
+        repo_root().join("profiles/aar-new-worn-rail.geometry.ron"),
+        dir.join("pair.geometry.ron"),
+    )
+    .unwrap();
+    let face = 70.0_f64.to_radians();
+    for thickness in [1.18788, 1.1879, 1.187905, 1.187915, 1.19] {
+        let wheel = standard::aar_1in20(&standard::Aar1in20 {
+            throat_radius: 0.5 * INCH,
+            flange_thickness: thickness * INCH,
+            ..Default::default()
+        })
+        .unwrap();
+        std::fs::write(
+            dir.join("aar-1in20-new.profile"),
+            wheel.to_native_string(LengthUnit::In, 10),
+        )
+        .unwrap();
+        let t = compute(&GeometrySpec::load(dir.join("pair.geometry.ron")).unwrap()).unwrap();
+        let tp = t.two_point_left.expect("two-point contact");
+        assert!(
+            (tp.flange.delta - face).abs() < 1e-3,
+            "{thickness}: flange point at {} rad, the face is at {face}",
+            tp.flange.delta
+        );
+        assert!(
+            (tp.tread.delta - 0.05).abs() < 0.01,
+            "{thickness}: tread point angle {} (the flange's is {})",
+            tp.tread.delta,
+            tp.flange.delta
+        );
+        let last = t.rows.iter().rfind(|r| r.shift < tp.shift).unwrap();
+        assert!(
+            (tp.tread.r - last.left.main.r).abs() < 1e-3 * INCH,
+            "{thickness}: tread radius {} in, the tread row before the jump {} in",
+            tp.tread.r / INCH,
+            last.left.main.r / INCH
+        );
+        assert!(tp.flange.r - tp.tread.r > 0.2 * INCH);
+    }
+}

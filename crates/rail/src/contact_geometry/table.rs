@@ -12,7 +12,7 @@ use super::{ContactMode, GeometryError};
 use crate::profile::{LengthUnit, Profile};
 
 /// Version of the algorithm, part of the cache key (bump when results change).
-pub const ALGORITHM_VERSION: &str = "dycurv-geometry-1";
+pub const ALGORITHM_VERSION: &str = "dycurv-geometry-2";
 
 /// One wheel in one row.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -469,9 +469,17 @@ fn detect_jumps(
                 .map_err(|e| geom_err(spec, e))?,
         };
         let ss = pick(&sol);
+        let ms = match side {
+            Side::Left => &pair.left,
+            Side::Right => &pair.right,
+        };
+        let main = ss.contact;
         let other = match ss.second {
             Some(p) => p,
             None => {
+                // the old contact's minimum, just above the gap tolerance at `hi`: its full
+                // geometry from the same shift solved on its own side of the hump (copying the
+                // active point would report the active point's radius and angle for it)
                 let (yw, _) = ss
                     .minima
                     .iter()
@@ -484,20 +492,35 @@ fn detect_jumps(
                     })
                     .copied()
                     .ok_or_else(|| geom_err(spec, "two-point contact lost in the bisection"))?;
-                let mut p = ss.contact;
-                p.y_wheel = yw;
-                p
+                let (upper, lower) = if main.y_wheel > yw {
+                    (main.y_wheel, yw)
+                } else {
+                    (yw, main.y_wheel)
+                };
+                let hump = ss.hump_location(upper, lower, ms.samples());
+                let own = if yw > hump {
+                    Region {
+                        lo: hump,
+                        hi: f64::INFINITY,
+                    }
+                } else {
+                    Region {
+                        lo: f64::NEG_INFINITY,
+                        hi: hump,
+                    }
+                };
+                let (rl, rr) = match side {
+                    Side::Left => (own, Region::ALL),
+                    Side::Right => (Region::ALL, own),
+                };
+                let s2 = pair.solve(hi, rl, rr, phi).map_err(|e| geom_err(spec, e))?;
+                pick(&s2).contact
             }
         };
-        let main = ss.contact;
         let (tread, flange) = if main.y_wheel > other.y_wheel {
             (main, other)
         } else {
             (other, main)
-        };
-        let ms = match side {
-            Side::Left => &pair.left,
-            Side::Right => &pair.right,
         };
         let split = ss.hump_location(tread.y_wheel, flange.y_wheel, ms.samples());
         out.push((sol, tread, flange, split));
