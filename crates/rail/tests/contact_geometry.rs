@@ -1060,3 +1060,62 @@ fn two_point_tread_point_is_its_own_when_the_flange_touches_the_face() {
         assert!(tp.flange.r - tp.tread.r > 0.2 * INCH);
     }
 }
+
+/// A pair whose flange-region contact does not continue below the flange clearance (a 0.5 in
+/// throat and a 75° face on the worn rail): the computed flange branch starts at the clearance
+/// itself. Two-point contact holds the excursion at the clearance only to rounding, so the
+/// look-up tables extend that branch by one grid step (linear extrapolation): a look-up a
+/// picometre short of the clearance gives the value at the clearance, continuously, and one
+/// more than a step short is refused as before.
+#[test]
+fn flange_branch_ending_at_the_clearance_is_extended_by_one_step() {
+    let dir = tmp_dir("flange-branch-at-clearance");
+    std::fs::copy(
+        repo_root().join("profiles/worn-rail.profile"),
+        dir.join("worn-rail.profile"),
+    )
+    .unwrap();
+    std::fs::copy(
+        repo_root().join("profiles/aar-new-worn-rail.geometry.ron"),
+        dir.join("pair.geometry.ron"),
+    )
+    .unwrap();
+    let wheel = standard::aar_1in20(&standard::Aar1in20 {
+        throat_radius: 0.5 * INCH,
+        flange_angle: 75.0_f64.to_radians(),
+        // two-point contact at 0.32 in on the worn rail (bisection to 1e-5 in)
+        flange_thickness: 1.22194 * INCH,
+        ..Default::default()
+    })
+    .unwrap();
+    std::fs::write(
+        dir.join("aar-1in20-new.profile"),
+        wheel.to_native_string(LengthUnit::In, 10),
+    )
+    .unwrap();
+    let t = compute(&GeometrySpec::load(dir.join("pair.geometry.ron")).unwrap()).unwrap();
+    let fc = t.flange_clearance_left.unwrap();
+    let b = t.branch(ContactMode::LeftFlange).unwrap();
+    assert!(
+        b.shift(0) > fc - 0.5 * b.step,
+        "precondition: the computed flange branch starts at {} in, the clearance is {} in",
+        b.shift(0) / INCH,
+        fc / INCH
+    );
+    let ct = ContactTables::from_geometry(&t).unwrap();
+    let (lo, _) = ct.range(Side::Left, ContactMode::LeftFlange).unwrap();
+    assert!(
+        (lo - (b.shift(0) - b.step)).abs() < 1e-15,
+        "extended by one step"
+    );
+    let at = ct.left().flange(fc).unwrap().unwrap();
+    let short = ct.left().flange(fc - 1e-12).unwrap().unwrap();
+    assert!((short.r - at.r).abs() < 1e-9 && (short.delta - at.delta).abs() < 1e-6);
+    assert!(matches!(
+        ct.left().flange(b.shift(0) - 1.5 * b.step),
+        Err(LookupError::OutOfRange { .. })
+    ));
+    // the right wheel, mirrored, at the top end of its branch
+    let short_r = ct.right().flange(-fc + 1e-12).unwrap().unwrap();
+    assert!((short_r.r - at.r).abs() < 1e-9);
+}

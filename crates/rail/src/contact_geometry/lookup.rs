@@ -5,7 +5,8 @@
 //! own rail (m, positive to the left, i.e. towards the left wheel's flange), stored on a uniform
 //! grid and interpolated by cubic Hermite polynomials (see [`super::interp`]): O(1), no
 //! allocation. A look-up outside a table's range returns [`LookupError::OutOfRange`]; nothing is
-//! clamped or extrapolated.
+//! clamped, and the only extrapolation is the one-step extension of a flange branch that ends at
+//! its flange clearance ([`ContactTables::from_geometry`]).
 
 use std::path::Path;
 
@@ -143,26 +144,79 @@ fn eval_table<const N: usize>(
     }
 }
 
+/// Adds one row to `rows` by linear extrapolation of the two at its start (`below`) or at its
+/// end; `rows` has at least two rows.
+fn extend_linearly<const N: usize>(rows: &mut Vec<[f64; N]>, below: bool) {
+    let n = rows.len();
+    let (a, b) = if below {
+        (rows[0], rows[1])
+    } else {
+        (rows[n - 1], rows[n - 2])
+    };
+    let mut x = [0.0; N];
+    for q in 0..N {
+        x[q] = 2.0 * a[q] - b[q];
+    }
+    if below {
+        rows.insert(0, x);
+    } else {
+        rows.push(x);
+    }
+}
+
 impl ContactTables {
     /// Builds the tables from a computed geometry table (its smooth branches).
+    ///
+    /// Named approximation: a flange branch that the contact solver could not continue past
+    /// the flange clearance (no flange-region contact there, so the branch starts within half
+    /// a grid step of the clearance) is extended by one grid step beyond it by linear
+    /// extrapolation of its first two rows. Two-point contact evaluates the flange branch at
+    /// the clearance, which its constraint holds only to rounding (and an implicit solver's
+    /// Newton iterates only approximately); without the extension such a look-up a few
+    /// picometres short of the table fails. Farther than one step a look-up is refused as
+    /// everywhere else.
     pub fn from_geometry(t: &GeometryTable) -> Result<ContactTables, GeometryError> {
-        let mk = |b: &Branch| -> ModeTables {
-            let e0 = b.shift(0);
-            let l: Vec<[f64; 4]> = b
+        // `extend`: `Some(true)` prepends a row below the first, `Some(false)` appends one
+        // after the last
+        let mk = |b: &Branch, extend: Option<bool>| -> ModeTables {
+            let mut e0 = b.shift(0);
+            let mut l: Vec<[f64; 4]> = b
                 .rows
                 .iter()
                 .map(|r| [r.left.r, r.left.delta, r.left.y, r.left.z])
                 .collect();
-            let rr: Vec<[f64; 4]> = b
+            let mut rr: Vec<[f64; 4]> = b
                 .rows
                 .iter()
                 .map(|r| [r.right.r, r.right.delta, r.right.y, r.right.z])
                 .collect();
-            let w: Vec<[f64; 2]> = b.rows.iter().map(|r| [r.roll, r.z]).collect();
+            let mut w: Vec<[f64; 2]> = b.rows.iter().map(|r| [r.roll, r.z]).collect();
+            if let (Some(below), true) = (extend, b.rows.len() >= 2) {
+                if below {
+                    e0 -= b.step;
+                }
+                extend_linearly(&mut l, below);
+                extend_linearly(&mut rr, below);
+                extend_linearly(&mut w, below);
+            }
             ModeTables {
                 left: UniformHermite::from_values(e0, b.step, &l),
                 right: UniformHermite::from_values(e0, b.step, &rr),
                 wheelset: UniformHermite::from_values(e0, b.step, &w),
+            }
+        };
+        // whether a flange branch stops within half a step of its clearance (left: its first
+        // shift at or above `c`; right: its last shift at or below `-c`)
+        let short = |b: &Branch, c: Option<f64>, left: bool| -> Option<bool> {
+            let c = c?;
+            let n = b.rows.len();
+            if n == 0 {
+                return None;
+            }
+            if left {
+                (b.shift(0) > c - 0.5 * b.step).then_some(true)
+            } else {
+                (b.shift(n - 1) < -c + 0.5 * b.step).then_some(false)
             }
         };
         let tread = t
@@ -174,9 +228,13 @@ impl ContactTables {
             })?;
         Ok(ContactTables {
             name: t.name.clone(),
-            tread: mk(tread),
-            left_flange: t.branch(ContactMode::LeftFlange).map(mk),
-            right_flange: t.branch(ContactMode::RightFlange).map(mk),
+            tread: mk(tread, None),
+            left_flange: t
+                .branch(ContactMode::LeftFlange)
+                .map(|b| mk(b, short(b, t.flange_clearance_left, true))),
+            right_flange: t
+                .branch(ContactMode::RightFlange)
+                .map(|b| mk(b, short(b, t.flange_clearance_right, false))),
             flange_clearance_left: t.flange_clearance_left,
             flange_clearance_right: t.flange_clearance_right,
         })
