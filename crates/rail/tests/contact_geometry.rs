@@ -72,6 +72,22 @@ fn shipped(name: &str) -> GeometryTable {
     compute(&spec).unwrap()
 }
 
+/// Writes `rail` and `wheel` (inches) under the names the shipped AAR spec refers to, and a
+/// copy of that spec as `pair.geometry.ron`, into `dir`.
+fn write_aar_pair(dir: &std::path::Path, rail: &Profile, wheel: &Profile) {
+    for (name, p) in [
+        ("worn-rail.profile", rail),
+        ("aar-1in20-new.profile", wheel),
+    ] {
+        std::fs::write(dir.join(name), p.to_native_string(LengthUnit::In, 10)).unwrap();
+    }
+    std::fs::copy(
+        repo_root().join("profiles/aar-new-worn-rail.geometry.ron"),
+        dir.join("pair.geometry.ron"),
+    )
+    .unwrap();
+}
+
 fn tmp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("dycurv-cg-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
@@ -1014,16 +1030,6 @@ fn two_point_tread_point_is_its_own_when_the_flange_touches_the_face() {
     let mut rail = standard::WornRail::default();
     rail.gauge.arcs = vec![(2.0 * INCH, 0.40), (0.4 * INCH, 0.0)];
     let rail = standard::worn_rail(&rail).unwrap();
-    std::fs::write(
-        dir.join("worn-rail.profile"),
-        rail.to_native_string(LengthUnit::In, 10),
-    )
-    .unwrap();
-    std::fs::copy(
-        repo_root().join("profiles/aar-new-worn-rail.geometry.ron"),
-        dir.join("pair.geometry.ron"),
-    )
-    .unwrap();
     let face = 70.0_f64.to_radians();
     for thickness in [1.18788, 1.1879, 1.187905, 1.187915, 1.19] {
         let wheel = standard::aar_1in20(&standard::Aar1in20 {
@@ -1032,11 +1038,7 @@ fn two_point_tread_point_is_its_own_when_the_flange_touches_the_face() {
             ..Default::default()
         })
         .unwrap();
-        std::fs::write(
-            dir.join("aar-1in20-new.profile"),
-            wheel.to_native_string(LengthUnit::In, 10),
-        )
-        .unwrap();
+        write_aar_pair(&dir, &rail, &wheel);
         let t = compute(&GeometrySpec::load(dir.join("pair.geometry.ron")).unwrap()).unwrap();
         let tp = t.two_point_left.expect("two-point contact");
         assert!(
@@ -1070,16 +1072,7 @@ fn two_point_tread_point_is_its_own_when_the_flange_touches_the_face() {
 #[test]
 fn flange_branch_ending_at_the_clearance_is_extended_by_one_step() {
     let dir = tmp_dir("flange-branch-at-clearance");
-    std::fs::copy(
-        repo_root().join("profiles/worn-rail.profile"),
-        dir.join("worn-rail.profile"),
-    )
-    .unwrap();
-    std::fs::copy(
-        repo_root().join("profiles/aar-new-worn-rail.geometry.ron"),
-        dir.join("pair.geometry.ron"),
-    )
-    .unwrap();
+    let rail = standard::worn_rail(&standard::WornRail::default()).unwrap();
     let wheel = standard::aar_1in20(&standard::Aar1in20 {
         throat_radius: 0.5 * INCH,
         flange_angle: 75.0_f64.to_radians(),
@@ -1088,11 +1081,7 @@ fn flange_branch_ending_at_the_clearance_is_extended_by_one_step() {
         ..Default::default()
     })
     .unwrap();
-    std::fs::write(
-        dir.join("aar-1in20-new.profile"),
-        wheel.to_native_string(LengthUnit::In, 10),
-    )
-    .unwrap();
+    write_aar_pair(&dir, &rail, &wheel);
     let t = compute(&GeometrySpec::load(dir.join("pair.geometry.ron")).unwrap()).unwrap();
     let fc = t.flange_clearance_left.unwrap();
     let b = t.branch(ContactMode::LeftFlange).unwrap();

@@ -45,6 +45,25 @@ fn free_wheelset(v: f64, lambda: f64, flange: Option<(f64, f64, f64, f64)>) -> M
     b.build().unwrap()
 }
 
+/// One evaluation of `m` at `(0, x)`: the state derivative, with the normal forces solved into
+/// `alg` (its contents are the iteration's start) and the output channels into `outputs`.
+fn evaluate(m: &mut Model, x: &[f64], alg: &mut [f64], outputs: Option<&mut [f64]>) -> Vec<f64> {
+    let mut dx = vec![0.0; x.len()];
+    m.evaluate(
+        0.0,
+        x,
+        None,
+        EvalOut {
+            deriv: &mut dx,
+            alg,
+            switches: None,
+            outputs,
+        },
+    )
+    .unwrap();
+    dx
+}
+
 fn rk4_step(m: &mut Model, t: f64, x: &mut [f64], h: f64) {
     let n = x.len();
     let mut alg = vec![0.0; m.n_alg()];
@@ -133,20 +152,8 @@ fn centred_wheelset_shares_its_weight() {
     let mut m = free_wheelset(10.0, lambda, Some((0.008, 1.2, 0.015, 0.025)));
     let x = vec![0.0, 0.0, 0.0, 0.0, 10.0 / R0, 0.0, 0.0];
     m.init_modes(0.0, &x).unwrap();
-    let mut dx = vec![0.0; 7];
     let mut alg = vec![0.0; 4];
-    m.evaluate(
-        0.0,
-        &x,
-        None,
-        EvalOut {
-            deriv: &mut dx,
-            alg: &mut alg,
-            switches: None,
-            outputs: None,
-        },
-    )
-    .unwrap();
+    let dx = evaluate(&mut m, &x, &mut alg, None);
     let w = 1500.0 * dycurv_multibody::STANDARD_GRAVITY;
     let delta = lambda.atan();
     for n in [alg[0], alg[2]] {
@@ -173,10 +180,15 @@ fn dae_residual_vanishes_at_ode_solution() {
     m.init_modes(0.0, &x).unwrap();
     let mut sys = MbsSystem::new(m, JacobianMode::Dense);
     let (y, yp) = dycurv_multibody::consistent_dae_start(&mut sys, 0.0, &x).unwrap();
+    assert_dae_residual_below(&mut sys, &y, &yp, 1e-9, "consistent start");
+}
+
+/// Every entry of the DAE residual of `sys` at `(0, y, yp)` is below `tol`.
+fn assert_dae_residual_below(sys: &mut MbsSystem, y: &[f64], yp: &[f64], tol: f64, what: &str) {
     let mut res = vec![0.0; y.len()];
-    dycurv_solvers::DaeModel::residual(&mut sys, 0.0, &y, &yp, &mut res).unwrap();
+    dycurv_solvers::DaeModel::residual(sys, 0.0, y, yp, &mut res).unwrap();
     for (i, r) in res.iter().enumerate() {
-        assert!(r.abs() < 1e-9, "residual {i} = {r}");
+        assert!(r.abs() < tol, "{what}: residual {i} = {r}");
     }
 }
 
@@ -335,22 +347,7 @@ fn warm_started_normal_forces_satisfy_the_dae_equations() {
     let tread = vec![0.003, 0.002, 0.01, -0.02, 10.0 / R0 + 0.05, 1e-5, -2e-5];
     let mut two_point = tread.clone();
     two_point[iy] = yfc;
-    let eval = |m: &mut Model, x: &[f64], alg: &mut [f64]| {
-        let mut dx = vec![0.0; x.len()];
-        m.evaluate(
-            0.0,
-            x,
-            None,
-            EvalOut {
-                deriv: &mut dx,
-                alg,
-                switches: None,
-                outputs: None,
-            },
-        )
-        .unwrap();
-        dx
-    };
+    let eval = |m: &mut Model, x: &[f64], alg: &mut [f64]| evaluate(m, x, alg, None);
     for (name, x0) in [("tread", tread), ("two-point", two_point)] {
         let m = sys.model_mut();
         m.init_modes(0.0, &x0).unwrap();
@@ -379,12 +376,8 @@ fn warm_started_normal_forces_satisfy_the_dae_equations() {
             y.extend_from_slice(&warm);
             let mut yp = dx;
             yp.extend(std::iter::repeat_n(0.0, na));
-            let mut res = vec![0.0; y.len()];
-            dycurv_solvers::DaeModel::residual(&mut sys, 0.0, &y, &yp, &mut res).unwrap();
-            for (i, r) in res.iter().enumerate() {
-                // a force update left out would leave about 1e-10 here
-                assert!(r.abs() < 1e-12, "{name}, step {step}: residual {i} = {r}");
-            }
+            // a force update left out would leave about 1e-10 here
+            assert_dae_residual_below(&mut sys, &y, &yp, 1e-12, &format!("{name}, step {step}"));
         }
     }
 }
@@ -402,21 +395,9 @@ fn creepage_channels_follow_the_rolling_kinematics() {
     let mut m = free_wheelset(v, lambda, Some((0.008, 1.2, 0.015, 0.025)));
     let x = vec![y, psi, 0.0, 0.0, v / R0, 0.0, 0.0];
     m.init_modes(0.0, &x).unwrap();
-    let mut dx = vec![0.0; x.len()];
     let mut alg = vec![0.0; m.n_alg()];
     let mut out = vec![0.0; m.n_outputs()];
-    m.evaluate(
-        0.0,
-        &x,
-        None,
-        EvalOut {
-            deriv: &mut dx,
-            alg: &mut alg,
-            switches: None,
-            outputs: Some(&mut out),
-        },
-    )
-    .unwrap();
+    evaluate(&mut m, &x, &mut alg, Some(&mut out));
     let names: Vec<String> = m.output_channels().iter().map(|c| c.name.clone()).collect();
     let get = |n: &str| {
         let i = names
