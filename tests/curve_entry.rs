@@ -140,19 +140,34 @@ fn conventional_car_meets_the_flange_at_1_375_s() {
     assert!((t - 1.375).abs() <= 0.25, "flange contact at {t} s");
 }
 
-/// All six baseline cars run to steady state with the 1983 scheme (RK4 at 0.75 / 0.5 ms), CVODE
-/// with located events and IDA on the DAE form (normal forces as algebraic unknowns), and the
-/// three agree on the peak flanging force within 1 %; CVODE and IDA also on the steady state.
+/// All six baseline cars run to steady state with CVODE with located events and IDA on the DAE
+/// form (normal forces as algebraic unknowns), and five of them with the 1983 scheme (RK4 at
+/// 0.75 / 0.5 ms; the sixth in the ignored test below); the three agree on the peak flanging
+/// force within 1 %, CVODE and IDA also on the steady state.
 #[test]
 fn rk4_cvode_and_ida_agree() {
     for model in [
         "models/conventional-new-aar.ron",
         "models/radial-new-aar.ron",
         "models/fsr1-new-aar.ron",
+        "models/conventional-heumann.ron",
+        "models/radial-heumann.ron",
+        "models/fsr1-heumann.ron",
     ] {
         let (_, c) = run(model, SolverChoice::Cvode);
         let (_, r) = run(model, SolverChoice::Rk4);
         let (_, i) = run(model, SolverChoice::Ida);
+        for (name, s) in [("CVODE", &c), ("RK4", &r), ("IDA", &i)] {
+            if name == "RK4" && model == "models/conventional-new-aar.ron" {
+                // known: see `conventional_new_aar_settles_with_the_1983_scheme`
+                continue;
+            }
+            assert_eq!(
+                s.steady_state["settled"].as_bool(),
+                Some(true),
+                "{model}: {name} run not settled in the curve"
+            );
+        }
         let pc = c.flanging_wheel.lateral_force.peak;
         for (name, s) in [("RK4", &r), ("IDA", &i)] {
             let p = s.flanging_wheel.lateral_force.peak;
@@ -371,4 +386,17 @@ fn user_supplied_contact_functions_reproduce_the_computed_geometry() {
     }
     let (ta, tb) = (first_lead_flange_contact(&a), first_lead_flange_contact(&b));
     assert!((ta - tb).abs() < 1e-3, "flange contact at {tb} s vs {ta} s");
+}
+
+/// The 1983 scheme on the conventional car with new wheels: RK4 at 0.75 / 0.5 ms exceeds the
+/// stability bound of the centre-plate friction's viscous band (truck yaw inertia over band
+/// slope, 1251 slug ft^2 / 1e7 ft-lb-s/rad = 0.125 ms, so RK4 needs steps below about 0.35 ms).
+/// The torque, capped at `T_o`, does not diverge but chatters across the band for the rest of
+/// the run, and the flanging force keeps varying by 2.7 % of its mean over the last second
+/// (settled means at most 2 %). CVODE and IDA settle. Kept as a known deviation.
+#[test]
+#[ignore = "known deviation: the report's RK4 steps chatter in the centre-plate friction band on this car"]
+fn conventional_new_aar_settles_with_the_1983_scheme() {
+    let (_, r) = run("models/conventional-new-aar.ron", SolverChoice::Rk4);
+    assert_eq!(r.steady_state["settled"].as_bool(), Some(true));
 }
