@@ -422,3 +422,63 @@ fn scenario_with_bad_irregularity_names_the_field() {
     assert!(!dir.join("out").join("summary.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--rk4-step`: below the stability bound of the centre-plate friction band (about 0.35 ms on
+/// this car) fixed-step RK4 settles on the same curving equilibrium as CVODE (its steady
+/// flanging force within 0.1 %), which the report's 0.75 / 0.5 ms steps do not reach (see
+/// `tests/curve_entry.rs`); bad steps, a third step and the option with another solver are
+/// usage errors (exit 2) that write no output folder.
+#[test]
+fn rk4_step_below_the_friction_band_bound_settles_like_cvode() {
+    let steady = |dir: &PathBuf| -> (f64, bool) {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        (
+            s["flanging_wheel"]["lateral_force"]["steady_state"]
+                .as_f64()
+                .unwrap(),
+            s["steady_state"]["settled"].as_bool().unwrap(),
+        )
+    };
+    let model = "models/conventional-new-aar.ron";
+    let (rk, cv) = (scratch("rk4-step"), scratch("rk4-step-cvode"));
+    let out = dycurv(&[
+        "run",
+        model,
+        "--solver",
+        "rk4",
+        "--rk4-step",
+        "0.3ms",
+        "--out",
+        rk.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let out = dycurv(&[
+        "run",
+        model,
+        "--solver",
+        "cvode",
+        "--out",
+        cv.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let ((fr, sr), (fc, sc)) = (steady(&rk), steady(&cv));
+    assert!(sr && sc, "settled: RK4 {sr}, CVODE {sc}");
+    assert!(((fr - fc) / fc).abs() < 1e-3, "RK4 {fr} vs CVODE {fc}");
+    for bad in [
+        vec!["--solver", "rk4", "--rk4-step", "0"],
+        vec!["--solver", "rk4", "--rk4-step=-1ms"],
+        vec!["--solver", "rk4", "--rk4-step", "1ms,1ms,1ms"],
+        vec!["--solver", "rk4", "--rk4-step", "1kg"],
+        vec!["--solver", "cvode", "--rk4-step", "0.3ms"],
+    ] {
+        let dir = scratch("rk4-step-bad");
+        let mut args = vec!["run", model, "--out", dir.to_str().unwrap()];
+        args.extend(bad.iter());
+        let out = dycurv(&args);
+        assert_eq!(out.status.code(), Some(2), "{bad:?}: {}", text(&out.stderr));
+        assert!(text(&out.stderr).contains("--rk4-step"), "{bad:?}");
+        assert!(!dir.exists(), "{bad:?} wrote {}", dir.display());
+    }
+}

@@ -201,9 +201,46 @@ pub struct RunArgs {
     /// Unit system of the results; default: that of the model file.
     #[arg(long, value_enum)]
     pub units: Option<UnitsArg>,
+    /// Fixed step(s) of `--solver rk4`, in s (`ms` suffix allowed): one value for every
+    /// contact mode, or two, `TREAD,FLANGE`, for runs without and with flange contact.
+    /// Default: the report's 1983 scheme, 0.75 ms without and 0.5 ms with flange contact. On
+    /// the conventional car those steps exceed the stability bound of the centre-plate
+    /// friction's viscous band (about 0.35 ms), whose torque then chatters across the band
+    /// without diverging; `dycurv compare` finds the largest stable step.
+    #[arg(long, value_delimiter = ',', num_args = 1..=2, value_name = "H")]
+    pub rk4_step: Vec<Measure>,
 }
 
 impl RunArgs {
+    /// The RK4 step schedule `--rk4-step` asks for (`None`: the scenario's default, the
+    /// report's scheme); each step must be positive and finite.
+    pub fn rk4_schedule(&self) -> Result<Option<dycurv_solvers::StepSchedule>, CliError> {
+        if self.rk4_step.len() > 2 {
+            return Err(CliError::Usage(format!(
+                "--rk4-step takes one step or two (TREAD,FLANGE), got {}",
+                self.rk4_step.len()
+            )));
+        }
+        let mut h = Vec::with_capacity(self.rk4_step.len());
+        for m in &self.rk4_step {
+            let v = match m.unit.as_deref() {
+                Some(u) if u.eq_ignore_ascii_case("ms") => m.value * 1e-3,
+                _ => m.to_si(Quantity::Time, UnitSystem::Si, "rk4-step")?,
+            };
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(CliError::Usage(format!(
+                    "--rk4-step {m}: a step must be positive"
+                )));
+            }
+            h.push(v);
+        }
+        Ok(match h.len() {
+            0 => None,
+            1 => Some(dycurv_solvers::StepSchedule::Fixed(h[0])),
+            _ => Some(dycurv_solvers::StepSchedule::ByModeClass(h)),
+        })
+    }
+
     /// The output folder: `--out`, or `out/<stem of the scenario file, else the model file>`.
     pub fn out_dir(&self) -> PathBuf {
         self.out

@@ -26,6 +26,12 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
         None => vehicle.units,
     };
     let solver = choose_solver(&scn, args.solver);
+    let rk4_schedule = args.rk4_schedule()?;
+    if rk4_schedule.is_some() && solver != crate::commands::SolverChoice::Rk4 {
+        return Err(CliError::Usage(format!(
+            "--rk4-step applies to --solver rk4 only (this run uses {solver:?})"
+        )));
+    }
     let out = args.out_dir();
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let mut dir = RunDir::create(&out, command)?;
@@ -34,7 +40,7 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
     dir.set_metadata("units", units.name());
     let mut progress = Progress::new("simulating", scn.def.duration, "s");
     let mut cb = |t: f64| progress.set(t);
-    let run = simulate(&args.model, scn, solver, None, None, Some(&mut cb))?;
+    let run = simulate(&args.model, scn, solver, rk4_schedule, None, Some(&mut cb))?;
     progress.finish();
     dir.set_metadata("solver", run.result.solver);
     let s = summary::write_outputs(&run, units, &mut dir, &args.model.display().to_string())?;
