@@ -273,20 +273,8 @@ pub fn apply_force(
     frame: usize,
     f: Vector3<f64>,
 ) {
-    let fl = if m.body == frame {
-        f
-    } else {
-        ctx.rel(frame, m.body).rotate_back(f)
-    };
-    let r = Vector3::new(m.pos[0], m.pos[1], m.pos[2]);
-    let mo = r.cross(&fl);
-    let l = &mut loads[m.body].f;
-    l[0] += fl.x;
-    l[1] += fl.y;
-    l[2] += fl.z;
-    l[3] += mo.x;
-    l[4] += mo.y;
-    l[5] += mo.z;
+    let rf = (m.body != frame).then(|| ctx.rel(frame, m.body));
+    apply_force_rel(loads, m, rf.as_ref(), f);
 }
 
 /// [`apply_force`] with the relative frame `rf = ctx.rel(frame, m.body)` already formed, or

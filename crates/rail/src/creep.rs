@@ -261,6 +261,24 @@ impl CreepCoefficients {
         self.scaled_with(r, cbrt(r), scaling)
     }
 
+    /// Derivative with respect to the normal force `N` of these coefficients, taken at `N`
+    /// (`inv_n = 1/N`) and scaled with it by `scaling`: `f11 ~ N^(2/3)`, `f12 ~ N`,
+    /// `f22 ~ N^(4/3)`, `f33 ~ N` ([`LoadScaling::ReportA24`]) or `N^(2/3)`
+    /// ([`LoadScaling::Hertz`]).
+    #[inline]
+    fn load_derivative(&self, inv_n: f64, scaling: LoadScaling) -> Self {
+        let e33 = match scaling {
+            LoadScaling::ReportA24 => 1.0,
+            LoadScaling::Hertz => 2.0 / 3.0,
+        };
+        CreepCoefficients {
+            f11: 2.0 / 3.0 * self.f11 * inv_n,
+            f12: self.f12 * inv_n,
+            f22: 4.0 / 3.0 * self.f22 * inv_n,
+            f33: e33 * self.f33 * inv_n,
+        }
+    }
+
     /// Scaling by load ratio `r` with `c = r^{1/3}` already computed.
     #[inline]
     fn scaled_with(&self, r: f64, c: f64, scaling: LoadScaling) -> Self {
@@ -419,19 +437,9 @@ impl NominalPatch {
             return (PatchProperties::default(), CreepCoefficients::default());
         }
         let p = self.at_load(normal_force);
-        let c = &p.coefficients;
-        let inv = 1.0 / normal_force;
-        // f11 ~ N^(2/3), f12 ~ N, f22 ~ N^(4/3), f33 ~ N (ReportA24) or N^(2/3) (Hertz)
-        let e33 = match self.scaling {
-            LoadScaling::ReportA24 => 1.0,
-            LoadScaling::Hertz => 2.0 / 3.0,
-        };
-        let d = CreepCoefficients {
-            f11: 2.0 / 3.0 * c.f11 * inv,
-            f12: c.f12 * inv,
-            f22: 4.0 / 3.0 * c.f22 * inv,
-            f33: e33 * c.f33 * inv,
-        };
+        let d = p
+            .coefficients
+            .load_derivative(1.0 / normal_force, self.scaling);
         (p, d)
     }
 }
@@ -612,17 +620,7 @@ impl LoadedPatch {
         }
         let (props, inv_n) = self.scaled(n);
         let c = &props.coefficients;
-        // f11 ~ N^(2/3), f12 ~ N, f22 ~ N^(4/3), f33 ~ N (ReportA24) or N^(2/3) (Hertz)
-        let e33 = match self.nominal.scaling {
-            LoadScaling::ReportA24 => 1.0,
-            LoadScaling::Hertz => 2.0 / 3.0,
-        };
-        let dcoef = CreepCoefficients {
-            f11: 2.0 / 3.0 * c.f11 * inv_n,
-            f12: c.f12 * inv_n,
-            f22: 4.0 / 3.0 * c.f22 * inv_n,
-            f33: e33 * c.f33 * inv_n,
-        };
+        let dcoef = c.load_derivative(inv_n, self.nominal.scaling);
         let lin = linear(xi, c);
         let dlin = linear(xi, &dcoef);
         if let CreepModel::LinearKalker = self.law {
