@@ -482,3 +482,111 @@ fn rk4_step_below_the_friction_band_bound_settles_like_cvode() {
         assert!(!dir.exists(), "{bad:?} wrote {}", dir.display());
     }
 }
+
+/// `dycurv run --solver rk4` checks each fixed step against the linear stability bound of
+/// the car at the initial state (and at the final state when its mode has another step). The
+/// centre-plate friction's viscous band makes the truck yaw a pure damper there,
+/// `lambda = -k_o / I_FZ`, so RK4's real-axis limit gives `h <= 2.785 I_FZ / k_o` (Table 2.1:
+/// `I_FZ` = 1251 slug-ft^2, `k_o` = 1e7 ft-lb-s/rad: 0.348 ms). The report's 0.75 / 0.5 ms
+/// steps exceed it, and the run says so on stderr and in `summary.json`; at 0.3 ms there is no
+/// warning and, on the 2.5 degree curve at 90 ft/s, RK4 meets CVODE's peak and steady
+/// flanging force within 1 %.
+#[test]
+fn rk4_warns_when_its_step_exceeds_the_linear_stability_bound() {
+    let summary = |dir: &PathBuf| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    let model = "models/conventional-new-aar.ron";
+    let scn = "models/scenarios/curve-entry-2.5deg.ron";
+    let run = |dir: &PathBuf, extra: &[&str]| -> String {
+        let mut args = vec![
+            "run",
+            model,
+            "--scenario",
+            scn,
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        args.extend(extra.iter());
+        let out = dycurv(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        text(&out.stderr)
+    };
+    let (report, fine, cvode) = (
+        scratch("rk4-check-report"),
+        scratch("rk4-check-fine"),
+        scratch("rk4-check-cvode"),
+    );
+    let err = run(&report, &["--solver", "rk4"]);
+    assert!(
+        err.contains("warning: the RK4 step 0.750 ms"),
+        "no warning for the report's steps: {err}"
+    );
+    let s = summary(&report);
+    let checks = s["solver"]["rk4_step_checks"].as_array().unwrap();
+    assert_eq!(checks.len(), 2, "initial and final (flange-contact) mode");
+    let band_bound = 2.785_293_563 * 1251.0 / 1.0e7;
+    for c in checks {
+        let b = c["bound_s"].as_f64().unwrap();
+        assert!(
+            ((b - band_bound) / band_bound).abs() < 0.03,
+            "bound {b} vs 2.785 I_FZ / k_o = {band_bound}"
+        );
+        assert!(c["limiting_state"].as_str().unwrap().contains("yaw"));
+    }
+    assert_eq!(s["solver"]["warnings"].as_array().unwrap().len(), 2);
+    let err = run(&fine, &["--solver", "rk4", "--rk4-step", "0.3ms"]);
+    assert!(!err.contains("warning"), "{err}");
+    assert!(summary(&fine)["solver"]["warnings"]
+        .as_array()
+        .unwrap()
+        .is_empty());
+    run(&cvode, &["--solver", "cvode"]);
+    let f =
+        |s: &serde_json::Value, k: &str| s["flanging_wheel"]["lateral_force"][k].as_f64().unwrap();
+    let (a, b) = (summary(&fine), summary(&cvode));
+    for k in ["peak", "steady_state"] {
+        assert!(
+            ((f(&a, k) - f(&b, k)) / f(&b, k)).abs() < 0.01,
+            "{k}: RK4 0.3 ms {} vs CVODE {}",
+            f(&a, k),
+            f(&b, k)
+        );
+    }
+}
+
+/// A BDF order outside 1 to 5 in a scenario is bad input naming the file and `max_order`,
+/// and no output folder is written.
+#[test]
+fn scenario_with_bad_bdf_order_names_the_field() {
+    let dir = scratch("max-order");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string("models/scenarios/curve-entry-10deg.ron").unwrap();
+    let needle = "rtol: 1e-6,";
+    assert!(base.contains(needle));
+    for bad in ["0", "6"] {
+        let scn = dir.join(format!("order-{bad}.ron"));
+        std::fs::write(
+            &scn,
+            base.replace(needle, &format!("{needle}\n    max_order: {bad},")),
+        )
+        .unwrap();
+        let out = dir.join(format!("out-{bad}"));
+        let o = dycurv(&[
+            "run",
+            "models/conventional-new-aar.ron",
+            "--scenario",
+            scn.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("order-{bad}.ron")) && err.contains("max_order"),
+            "{err}"
+        );
+        assert!(!out.exists(), "{bad}: wrote {}", out.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -400,3 +400,92 @@ fn conventional_new_aar_settles_with_the_1983_scheme() {
     let (_, r) = run("models/conventional-new-aar.ron", SolverChoice::Rk4);
     assert_eq!(r.steady_state["settled"].as_bool(), Some(true));
 }
+
+/// The report's curvature study (section 3.2.1, Tables 3.1 and 3.2: the same spiral into 2.5
+/// and 5 degree curves at their balance speeds of 90 and 60 ft/s; the report's values for
+/// these curves are withheld from our copy). The new-wheel cars settle with CVODE, IDA and RK4
+/// at a fixed 0.3 ms (below the centre-plate band's stability bound, see `tests/cli.rs`), and
+/// the three agree on the peak flanging force within 1 % and on its steady value within
+/// 0.5 %. At 90 ft/s the peak is the flange impact on the rail's spring and damper (about
+/// 45 Hz), which the summary resolves with the finer samples after each event.
+///
+/// On the 2.5 degree curve the carbody's lightly damped sway and yaw must also die out as
+/// the equations let it: over the last 2 s the flanging force varies by less than 1 % of its
+/// mean with every solver. (With BDF orders up to 5 CVODE kept it ringing at 6.8 %, RK4 at
+/// 0.3 ms and BDF order 2 at 0.1 %; hence the default `max_order: 2`.)
+#[test]
+fn curvature_study_runs_settle_and_solvers_agree() {
+    use dycurv_solvers::StepSchedule;
+    for (degree, scenario) in [
+        (2.5, "models/scenarios/curve-entry-2.5deg.ron"),
+        (5.0, "models/scenarios/curve-entry-5deg.ron"),
+    ] {
+        for model in [
+            "models/conventional-new-aar.ron",
+            "models/radial-new-aar.ron",
+            "models/fsr1-new-aar.ron",
+        ] {
+            let mut results = Vec::new();
+            for (name, solver, schedule) in [
+                ("CVODE", SolverChoice::Cvode, None),
+                ("IDA", SolverChoice::Ida, None),
+                ("RK4", SolverChoice::Rk4, Some(StepSchedule::Fixed(3e-4))),
+            ] {
+                let scn = scenario::load(Path::new(scenario)).expect("scenario");
+                let data =
+                    simulate(Path::new(model), scn, solver, schedule, None, None).expect("run");
+                assert!(
+                    data.result.error.is_none(),
+                    "{model} {degree}: {name} failed"
+                );
+                let s = common::summarise(&data, &format!("curvature-{degree}-{name}"));
+                assert_eq!(
+                    s.steady_state["settled"].as_bool(),
+                    Some(true),
+                    "{model} {degree} deg: {name} not settled"
+                );
+                if degree == 2.5 {
+                    let k = data
+                        .channel("ws1.contact.left.lateral_force")
+                        .expect("channel");
+                    let t_end = *data.times.last().unwrap();
+                    let late: Vec<f64> = data
+                        .times
+                        .iter()
+                        .zip(&data.channels)
+                        .filter(|(t, _)| **t >= t_end - 2.0)
+                        .map(|(_, c)| c[k])
+                        .collect();
+                    let mean = late.iter().sum::<f64>() / late.len() as f64;
+                    let (lo, hi) = late
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                            (a.min(*v), b.max(*v))
+                        });
+                    assert!(
+                        hi - lo < 0.01 * mean,
+                        "{model} {degree} deg, {name}: the flanging force still varies by {:.2} % \
+                         over the last 2 s",
+                        100.0 * (hi - lo) / mean
+                    );
+                }
+                results.push((name, s.flanging_wheel.lateral_force.clone()));
+            }
+            let (_, c) = &results[0];
+            for (name, f) in &results[1..] {
+                assert!(
+                    within(f.peak, c.peak, 0.01),
+                    "{model} {degree} deg: {name} peak {} vs CVODE {}",
+                    f.peak,
+                    c.peak
+                );
+                assert!(
+                    within(f.steady_state, c.steady_state, 0.005),
+                    "{model} {degree} deg: {name} steady {} vs CVODE {}",
+                    f.steady_state,
+                    c.steady_state
+                );
+            }
+        }
+    }
+}

@@ -42,6 +42,9 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
     let mut cb = |t: f64| progress.set(t);
     let run = simulate(&args.model, scn, solver, rk4_schedule, None, Some(&mut cb))?;
     progress.finish();
+    for w in run.rk4_checks.iter().filter_map(|c| c.warning()) {
+        eprintln!("warning: {w}");
+    }
     dir.set_metadata("solver", run.result.solver);
     let s = summary::write_outputs(&run, units, &mut dir, &args.model.display().to_string())?;
     summary::print_summary(&s);

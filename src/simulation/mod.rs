@@ -14,8 +14,11 @@ use dycurv_multibody::{consistent_dae_start, JacobianMode, MbsSystem, Model, Pat
 use dycurv_rail::irregular_track::IrregularTrack;
 use dycurv_rail::track::Track;
 use dycurv_rail::vehicle::{self, BuildOptions, VehicleDef, VehicleParts};
-use dycurv_solvers::{HybridModel, Options, SimResult, Solver, StateMut, StepSchedule, Tolerance};
+use dycurv_solvers::{
+    EventWindow, HybridModel, Options, SimResult, Solver, StateMut, StepSchedule, Tolerance,
+};
 use scenario::{Scenario, ScenarioSolver};
+use serde::Serialize;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -51,7 +54,18 @@ pub struct RunData {
     pub wheelset_stations: Vec<f64>,
     /// Right-hand-side evaluations including the model's own difference-quotient Jacobians.
     pub model_evals: u64,
+    /// RK4 runs: the step of the initial mode checked at the initial state and, when the run
+    /// ends in a mode with another step, that step at the final state.
+    pub rk4_checks: Vec<Rk4StepCheck>,
 }
+
+/// Length (s) of the finer sampling after every contact-mode change: a flange impact on the
+/// massless rail's spring and damper rings at about 45 Hz (wheelset mass on `k_r`), and its
+/// force peak comes some 5 ms after the contact, between samples of a 5 ms grid.
+pub const EVENT_WINDOW_DURATION: f64 = 0.02;
+/// Sample spacing (s) in that window: 0.5 ms, which puts a 45 Hz peak within 0.25 % (at most
+/// a quarter interval from a sample).
+pub const EVENT_WINDOW_INTERVAL: f64 = 0.0005;
 
 fn input_err(e: impl std::error::Error + Send + Sync + 'static) -> CliError {
     CliError::Input(Box::new(e))
@@ -118,6 +132,96 @@ pub struct PreparedRun {
     channel_quantities: Vec<dycurv_multibody::Quantity>,
     s0: f64,
     wheelset_stations: Vec<f64>,
+    rk4_schedule: Option<StepSchedule>,
+    rk4_checks: Vec<Rk4StepCheck>,
+    check_evals: u64,
+}
+
+/// The linear stability check of a fixed RK4 step at one state of a run: the step the
+/// schedule gives that state's contact mode against the smallest step bound
+/// `r(arg lambda) / |lambda|` over the decaying eigenvalues of the linearised car there
+/// (see [`compare::rk4_step_bound`]). A step beyond the bound does not always diverge (a
+/// friction element's viscous band, bounded by its breakaway torque, chatters instead), but
+/// the solution is then not the model's.
+#[derive(Debug, Clone, Serialize)]
+pub struct Rk4StepCheck {
+    /// Time of the state (s).
+    pub t: f64,
+    /// Contact mode of the state (the model's mode label).
+    pub mode: String,
+    /// The RK4 step used in that mode (s).
+    pub step_s: f64,
+    /// Smallest RK4 step bound over the decaying eigenvalues (s); `None` if there is none.
+    pub bound_s: Option<f64>,
+    /// The eigenvalue giving the bound, `[re, im]` (1/s).
+    pub limiting_eigenvalue: Option<[f64; 2]>,
+    /// The state with the largest share of that eigenvalue's eigenvector.
+    pub limiting_state: Option<String>,
+}
+
+impl Rk4StepCheck {
+    /// Whether the step exceeds the bound.
+    pub fn exceeded(&self) -> bool {
+        self.bound_s.is_some_and(|b| self.step_s > b)
+    }
+
+    /// A warning for the user when the step exceeds the bound.
+    pub fn warning(&self) -> Option<String> {
+        if !self.exceeded() {
+            return None;
+        }
+        let b = self.bound_s.unwrap_or(f64::NAN);
+        let l = self.limiting_eigenvalue.unwrap_or([f64::NAN; 2]);
+        Some(format!(
+            "the RK4 step {:.3} ms in mode {} exceeds the linear stability bound {:.3} ms of the \
+             state at t = {:.4} s (eigenvalue {:.4e} {:+.4e}i 1/s, mostly {}); the results are \
+             not the model's solution (a friction band chatters, other modes diverge): use \
+             --rk4-step below the bound or --solver cvode",
+            1e3 * self.step_s,
+            self.mode,
+            1e3 * b,
+            self.t,
+            l[0],
+            l[1],
+            self.limiting_state.as_deref().unwrap_or("?"),
+        ))
+    }
+}
+
+/// The step `schedule` gives mode class `class`.
+fn schedule_step(schedule: &StepSchedule, class: usize) -> f64 {
+    match schedule {
+        StepSchedule::Fixed(h) => *h,
+        StepSchedule::ByModeClass(v) => v
+            .get(class)
+            .or_else(|| v.last())
+            .copied()
+            .unwrap_or(f64::NAN),
+    }
+}
+
+/// Linearise `sys` at `(t, x)` in its current mode and check the RK4 step of that mode.
+fn check_rk4_step(
+    sys: &mut MbsSystem,
+    t: f64,
+    x: &[f64],
+    schedule: &StepSchedule,
+) -> Result<Rk4StepCheck, CliError> {
+    let lin = dycurv_multibody::linear::linearise(sys, t, x)
+        .map_err(|e| CliError::Internal(format!("RK4 step check at t = {t}: {e}")))?;
+    let limiting = lin
+        .modes
+        .iter()
+        .filter_map(|m| compare::rk4_step_bound(m.re, m.im).map(|b| (b, m)))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(Rk4StepCheck {
+        t,
+        mode: sys.model().mode_label(),
+        step_s: schedule_step(schedule, sys.model().mode_class()),
+        bound_s: limiting.map(|(b, _)| b),
+        limiting_eigenvalue: limiting.map(|(_, m)| [m.re, m.im]),
+        limiting_state: limiting.and_then(|(_, m)| m.dominant.first().map(|d| d.0.clone())),
+    })
 }
 
 /// A vehicle model placed on a scenario's track, before any solver set-up.
@@ -226,6 +330,11 @@ pub fn prepare(
         rtol,
         atol: Tolerance::Vector(ode_tolerances_at(sys.model(), rtol)),
         output_interval: Some(scn.def.output_interval),
+        event_window: Some(EventWindow {
+            duration: EVENT_WINDOW_DURATION,
+            interval: EVENT_WINDOW_INTERVAL.min(scn.def.output_interval),
+        }),
+        max_order: Some(scn.def.max_order),
         max_steps: 20_000_000,
         chatter_window: 0.01,
         chatter_max_events: 12,
@@ -245,6 +354,9 @@ pub fn prepare(
         channel_quantities,
         s0,
         wheelset_stations,
+        rk4_schedule: None,
+        rk4_checks: Vec::new(),
+        check_evals: 0,
     })
 }
 
@@ -263,6 +375,16 @@ impl PreparedRun {
             SolverChoice::Rk4 => {
                 let schedule =
                     rk4_schedule.unwrap_or(StepSchedule::ByModeClass(vec![7.5e-4, 5e-4]));
+                // the step of the initial mode against the initial state's eigenvalues (the
+                // linearisation's evaluations do not count as the run's, and the modes are
+                // set again before the run)
+                let before = sys.rhs_evals();
+                self.rk4_checks = vec![check_rk4_step(sys, 0.0, x0, &schedule)?];
+                self.check_evals += sys.rhs_evals() - before;
+                sys.model_mut()
+                    .init_modes(0.0, x0)
+                    .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
+                self.rk4_schedule = Some(schedule.clone());
                 Solver::Rk4 { schedule }.simulate_ode(sys, 0.0, x0, options, progress)
             }
             SolverChoice::Cvode => Solver::CvodeBdf.simulate_ode(sys, 0.0, x0, options, progress),
@@ -308,7 +430,7 @@ impl PreparedRun {
     /// Right-hand-side evaluations made so far, including the model's own difference-quotient
     /// Jacobians.
     pub fn model_evals(&self) -> u64 {
-        self.sys.rhs_evals()
+        self.sys.rhs_evals() - self.check_evals
     }
 
     /// Jacobian evaluations made so far by the model's own Jacobian.
@@ -332,10 +454,13 @@ impl PreparedRun {
             channel_quantities,
             s0,
             wheelset_stations,
+            rk4_schedule,
+            mut rk4_checks,
+            check_evals,
             ..
         } = self;
         let n = sys.model().ode_len();
-        let model_evals = sys.rhs_evals();
+        let model_evals = sys.rhs_evals() - check_evals;
         // re-evaluate the outputs at every sample, replaying the mode changes
         let mut model = sys;
         let (f0, c0) = {
@@ -377,6 +502,14 @@ impl PreparedRun {
             states.push(x.to_vec());
             times.push(t);
         }
+        // the step of the final mode too, when the run ended in another mode class
+        if let (Some(schedule), Some(t), Some(x)) = (&rk4_schedule, times.last(), states.last()) {
+            let first_class = rk4_checks.first().map(|c| c.step_s);
+            let step = schedule_step(schedule, model.model().mode_class());
+            if first_class != Some(step) {
+                rk4_checks.push(check_rk4_step(&mut model, *t, x, schedule)?);
+            }
+        }
         Ok(RunData {
             vehicle: def,
             parts,
@@ -393,6 +526,7 @@ impl PreparedRun {
             s0,
             wheelset_stations,
             model_evals,
+            rk4_checks,
         })
     }
 }

@@ -46,6 +46,12 @@ pub struct ScenarioDef {
     /// Relative tolerance of the variable-step solvers.
     #[serde(default = "default_rtol")]
     pub rtol: f64,
+    /// Highest BDF order of CVODE and IDA (1 to 5). The default 2 is the highest A-stable
+    /// order: orders 3 to 5 damp a lightly damped oscillation (the carbody on its secondary
+    /// suspension) less than the equations do when the steps grow long, and at amplitudes
+    /// below the error tolerances it can ring on instead of decaying.
+    #[serde(default = "default_max_order")]
+    pub max_order: usize,
     /// Time over which the run must have settled to count as steady state: the last this many
     /// seconds of the run, all with every vehicle station in the constant-radius curve.
     #[serde(default = "default_settle")]
@@ -57,6 +63,9 @@ fn default_interval() -> f64 {
 }
 fn default_rtol() -> f64 {
     1e-6
+}
+fn default_max_order() -> usize {
+    2
 }
 fn default_settle() -> f64 {
     1.0
@@ -230,6 +239,14 @@ pub fn load(path: &Path) -> Result<Scenario, CliError> {
                 message: format!("must be positive, got {v}"),
             });
         }
+    }
+    if !(1..=5).contains(&def.max_order) {
+        return Err(CliError::Model {
+            path: Some(path.to_path_buf()),
+            line: None,
+            field: "max_order".into(),
+            message: format!("must be 1 to 5, got {}", def.max_order),
+        });
     }
     let lead_start = conv(
         u,

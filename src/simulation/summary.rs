@@ -9,6 +9,12 @@ use crate::output::{Figure, Panel};
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use serde::Serialize;
 
+/// A run counts as settled when, over the steady window, its flanging force varies by at most
+/// this fraction of its mean ...
+pub const SETTLED_FORCE_FRACTION: f64 = 0.02;
+/// ... or by this fraction of the flanging wheelset's mean wheel load, where that is larger.
+pub const SETTLED_LOAD_FRACTION: f64 = 0.005;
+
 /// The unit-system quantity an output channel is printed in: lengths of output channels
 /// (deflections, excursions) as small lengths (mm / in); `None` for codes (contact modes).
 fn display_quantity(q: dycurv_multibody::Quantity) -> Option<Quantity> {
@@ -157,12 +163,23 @@ fn steady_peak(t: &[f64], v: &[f64], from: usize) -> SteadyPeak {
             tp = *a;
         }
     }
-    let w = &v[from.min(v.len())..];
-    // an empty window (a run that stopped early) reports the last value
-    let ss = if w.is_empty() {
+    let from = from.min(v.len());
+    let (w, tw) = (&v[from..], &t[from..t.len().min(v.len())]);
+    // the time average over the window (trapezoidal: the samples are denser after events);
+    // a window of one sample, or none (a run that stopped early), reports the last value
+    let span = match (tw.first(), tw.last()) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0.0,
+    };
+    let ss = if w.len() < 2 || span <= 0.0 {
         v.last().copied().unwrap_or(0.0)
     } else {
-        w.iter().sum::<f64>() / w.len() as f64
+        let area: f64 = tw
+            .windows(2)
+            .zip(w.windows(2))
+            .map(|(tt, vv)| 0.5 * (vv[0] + vv[1]) * (tt[1] - tt[0]))
+            .sum();
+        area / span
     };
     SteadyPeak {
         steady_state: ss,
@@ -234,15 +251,26 @@ pub fn write_outputs(
     let work_lo = series(run, |c, _| c[w_lo]);
     let work_truck = series(run, |c, _| truck_ch.iter().map(|&i| c[i]).sum());
     let work_veh = series(run, |c, _| all_ch.iter().map(|&i| c[i]).sum());
-    // check settling: the flanging force varies less than 2 % of its mean over the window
+    // check settling: over the window the flanging force varies by at most 2 % of its mean,
+    // or by 0.5 % of the flanging wheelset's mean wheel load where that is larger (a nearly
+    // balanced car has a flanging force of tens of lb, and 2 % of it would ask for a
+    // stillness of 0.01 % of the wheel load)
     let wlat = &lat[from.min(lat.len())..];
+    let vl1 = ch(run, "ws1.contact.left.vertical_force")?;
+    let vr1 = ch(run, "ws1.contact.right.vertical_force")?;
+    let wheel_load = run.channels[from.min(run.channels.len())..]
+        .iter()
+        .map(|x| 0.5 * (x[vl1] + x[vr1]))
+        .sum::<f64>()
+        / wlat.len().max(1) as f64;
     let (mn, mx) = wlat
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(*v), b.max(*v))
         });
     let mean = steady_peak(t, &lat, from).steady_state;
-    let settled = settled_in_curve && !wlat.is_empty() && (mx - mn) <= 0.02 * mean.abs().max(1.0);
+    let tolerance = (SETTLED_FORCE_FRACTION * mean.abs()).max(SETTLED_LOAD_FRACTION * wheel_load);
+    let settled = settled_in_curve && !wlat.is_empty() && (mx - mn) <= tolerance;
 
     let f = |v: f64, q: Quantity| units.from_si(v, q);
     let sp = |s: SteadyPeak, q: Quantity| SteadyPeak {
@@ -372,7 +400,7 @@ pub fn write_outputs(
         wheelsets,
         events,
         steady_state: serde_json::json!({
-            "criterion": "mean over the last steady_window seconds; settled when every wheelset is in the main (last constant-radius) curve for the whole window and the flanging force varies by at most 2 % of its mean over it",
+            "criterion": "mean over the last steady_window seconds; settled when every wheelset is in the main (last constant-radius) curve for the whole window and the flanging force varies over it by at most 2 % of its mean or 0.5 % of the flanging wheelset's mean wheel load, whichever is larger",
             "window_s": run.scenario.def.steady_window,
             "window_start_s": window_start,
             "rear_wheelset_enters_curve_s": t_rear_in_curve,
@@ -394,6 +422,8 @@ pub fn write_outputs(
             "events": st.events,
             "reinits": st.reinits,
             "wall_time_s": st.wall_time.as_secs_f64(),
+            "rk4_step_checks": run.rk4_checks,
+            "warnings": run.rk4_checks.iter().filter_map(|c| c.warning()).collect::<Vec<_>>(),
         }),
     };
     // time histories

@@ -215,6 +215,11 @@ impl<'m> CvodeEngine<'m> {
             changed_since_restart: false,
         };
         eng.setup(t0, opts)?;
+        if lmm == Lmm::Bdf && opts.cvode_stability_limit_detection {
+            // SAFETY: valid memory of a BDF integrator.
+            let f = unsafe { sys::CVodeSetStabLimDet(eng.mem, 1) };
+            eng.check(f, FlagFamily::Cvode, "CVodeSetStabLimDet")?;
+        }
         Ok(eng)
     }
 

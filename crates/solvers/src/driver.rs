@@ -27,7 +27,7 @@ use crate::engine::{
 };
 use crate::error::{ErrorKind, SolverError};
 use crate::ida::IdaEngine;
-use crate::options::{Options, Solver, StepSchedule, Tolerance};
+use crate::options::{EventWindow, Options, Solver, StepSchedule, Tolerance};
 use crate::result::{EventKind, EventRecord, FiredGuard, SimResult, Stats, Trajectory};
 use crate::rk4::{close, Rk4Engine};
 use crate::sundials::panic_message;
@@ -250,6 +250,10 @@ fn validate(
         }
     }
     pos("Options::output_interval", o.output_interval)?;
+    if let Some(w) = o.event_window {
+        pos("Options::event_window.duration", Some(w.duration))?;
+        pos("Options::event_window.interval", Some(w.interval))?;
+    }
     if let Some(q) = o.max_order {
         let lim = match solver {
             Solver::CvodeAdams => 12,
@@ -349,6 +353,23 @@ impl Clock {
             t = t.min(e);
         }
         t
+    }
+
+    /// Add the samples of an event window: `t` itself and every `w.interval` after it up to
+    /// `t + w.duration` (not beyond `t_end`), keeping the extra times sorted and unique.
+    fn add_window(&mut self, t: f64, w: EventWindow) {
+        let n = (w.duration / w.interval).floor() as u64;
+        let mut times: Vec<f64> = (0..=n)
+            .map(|k| t + k as f64 * w.interval)
+            .filter(|&s| s <= self.t_end)
+            .collect();
+        let mut rest = self.extra.split_off(self.next_extra);
+        self.extra.clear();
+        self.next_extra = 0;
+        rest.append(&mut times);
+        rest.sort_by(f64::total_cmp);
+        rest.dedup_by(|a, b| close(*a, *b));
+        self.extra = rest;
     }
 
     /// Drop every sample time up to `t` (inclusive, up to round-off).
@@ -768,6 +789,9 @@ impl<'p> Run<'p> {
             self.result.trajectory.push(t, eng.y(), eng.yp());
         }
         if restarted {
+            if let Some(w) = self.opts.event_window {
+                self.clock.add_window(t, w);
+            }
             self.refresh_next_stop(eng)?;
         }
         Ok(restarted)

@@ -68,6 +68,6 @@ pub mod sundials;
 pub mod system;
 
 pub use error::{ErrorKind, SolverError};
-pub use options::{Options, Solver, StepSchedule, Tolerance};
+pub use options::{EventWindow, Options, Solver, StepSchedule, Tolerance};
 pub use result::{EventKind, EventRecord, FiredGuard, SimResult, Stats, Trajectory};
 pub use system::*;

@@ -10,6 +10,15 @@ pub enum StepSchedule {
     ByModeClass(Vec<f64>),
 }
 
+/// Finer sampling after an event (see [`Options::event_window`]). Times in seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EventWindow {
+    /// Length of the window after the event (> 0).
+    pub duration: f64,
+    /// Sample spacing inside it (> 0).
+    pub interval: f64,
+}
+
 /// Which integrator drives the hybrid simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Solver {
@@ -83,6 +92,12 @@ pub struct Options {
     /// Also record a sample just before and just after every event instant (the trajectory then
     /// contains two samples with the same time at each event).
     pub record_event_samples: bool,
+    /// Finer sampling after every event that changed the mode or the state: a sample at the
+    /// event instant (after the transition) and every [`EventWindow::interval`] for
+    /// [`EventWindow::duration`] after it, merged with the regular grid. Transients set off by
+    /// a mode change (an impact) can be shorter than the regular grid, whose samples would
+    /// then miss their peak. `None` = only the regular grid.
+    pub event_window: Option<EventWindow>,
     /// Limit of chained transitions at one instant (FMI-style event iteration).
     pub max_event_iterations: usize,
     /// Chattering detection: window length (s).
@@ -100,6 +115,12 @@ pub struct Options {
     /// `tau = max(guard_lookahead, 1e4 * EPSILON * |t|)` along the current derivative. A guard
     /// that starts exactly at zero is thus judged by the direction it moves in.
     pub guard_lookahead: f64,
+    /// CVODE BDF: stability limit detection (`CVodeSetStabLimDet`). BDF orders 3 to 5 are not
+    /// stable next to the imaginary axis: on a lightly damped oscillatory mode with steps
+    /// long enough for order 5, the method damps it less than the equations do, or feeds it,
+    /// and a mode that should decay keeps ringing. With detection CVODE watches for that and
+    /// lowers the order. Default on (SUNDIALS' own default is off).
+    pub cvode_stability_limit_detection: bool,
     /// IDA: compute consistent initial values (`IDACalcIC`, `IDA_YA_YDP_INIT`) at the start.
     /// After events this is always done.
     pub calc_ic_at_start: bool,
@@ -120,7 +141,7 @@ pub struct Options {
 impl Default for Options {
     /// `t_end = 1 s`, `rtol = 1e-6`, `atol = 1e-8`, 10 million steps, no output grid, 20 event
     /// iterations, chattering = more than 50 events within 10 ms, RK4 localisation to 1e-12
-    /// relative, look-ahead 1e-9 s, CalcIC at start.
+    /// relative, look-ahead 1e-9 s, CalcIC at start, CVODE BDF stability limit detection on.
     fn default() -> Self {
         Options {
             t_end: 1.0,
@@ -134,12 +155,14 @@ impl Default for Options {
             output_interval: None,
             output_times: Vec::new(),
             record_event_samples: false,
+            event_window: None,
             max_event_iterations: 20,
             chatter_window: 1e-2,
             chatter_max_events: 50,
             event_time_tol: 1e-12,
             guard_lookahead: 1e-9,
             calc_ic_at_start: true,
+            cvode_stability_limit_detection: true,
             ida_suppress_algebraic: false,
             ida_delta_cj: None,
         }
