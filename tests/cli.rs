@@ -590,3 +590,34 @@ fn scenario_with_bad_bdf_order_names_the_field() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A curve entered without a spiral may not step in superelevation (a step in the rails; the
+/// report's Figure 3.20 "no spiral entry" cannot be built on real track geometry): bad input,
+/// exit 2, naming the scenario file and the sections, before any output folder is made.
+#[test]
+fn superelevation_step_without_a_spiral_is_bad_input() {
+    let dir = scratch("bank-step");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string("models/scenarios/curve-entry-10deg.ron").unwrap();
+    let spiral = "Spiral(length: 150.0, shape: Smooth),";
+    assert!(base.contains(spiral));
+    let scn = dir.join("no-spiral.ron");
+    std::fs::write(&scn, base.replace(spiral, "")).unwrap();
+    let out = dir.join("out");
+    let o = dycurv(&[
+        "run",
+        "models/conventional-new-aar.ron",
+        "--scenario",
+        scn.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("no-spiral.ron") && err.contains("sections[0] and sections[1]"),
+        "{err}"
+    );
+    assert!(!out.exists(), "wrote {}", out.display());
+    let _ = std::fs::remove_dir_all(&dir);
+}

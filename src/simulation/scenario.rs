@@ -255,6 +255,16 @@ pub fn load(path: &Path) -> Result<Scenario, CliError> {
         def.leading_wheelset_start,
         Quantity::Length,
     )?;
+    // the track's own checks (section fields, superelevation steps, irregularities) now, so
+    // that bad input is reported before any output folder exists
+    if let Err(e) = dycurv_rail::track::Track::new(track.clone()) {
+        return Err(CliError::Model {
+            path: Some(path.to_path_buf()),
+            line: None,
+            field: "track".into(),
+            message: e.to_string(),
+        });
+    }
     Ok(Scenario {
         path: path.to_path_buf(),
         def,

@@ -170,6 +170,23 @@ pub enum TrackError {
         /// Index of the second spiral.
         second: usize,
     },
+    /// Two sections with different superelevation meet without a spiral between them.
+    #[error(
+        "track: sections[{first}] and sections[{second}] meet with different superelevation \
+         ({from} and {to} rad) and no spiral between them: a step in the bank angle is a step \
+         in the rails, which no track has; put a Spiral between them (its length is the \
+         superelevation run-off). A step in curvature alone is allowed"
+    )]
+    BankStep {
+        /// Index of the first section.
+        first: usize,
+        /// Index of the second section.
+        second: usize,
+        /// Bank angle at the end of the first (rad, positive raises the left rail).
+        from: f64,
+        /// Bank angle at the start of the second (rad).
+        to: f64,
+    },
     /// The bank axis is invalid.
     #[error("track: field `bank_axis`: {reason}")]
     InvalidBankAxis {
@@ -927,6 +944,18 @@ impl Track {
                     Some((sign / r, -sign * phi))
                 }
             });
+        }
+        for i in 1..n {
+            if let (Some((_, from)), Some((_, to))) = (states[i - 1], states[i]) {
+                if from != to {
+                    return Err(TrackError::BankStep {
+                        first: i - 1,
+                        second: i,
+                        from,
+                        to,
+                    });
+                }
+            }
         }
         let mut pieces = Vec::with_capacity(n + 4);
         let mut section_ends = Vec::with_capacity(n);

@@ -558,6 +558,39 @@ fn ron_description_and_errors() {
         })
     ));
     assert!(matches!(Track::new(spec(vec![])), Err(TrackError::Empty)));
+    // A curve entered without a spiral may step in curvature (a kink in the heading, with its
+    // jump conditions), but not in bank angle: that would be a step in the rails. The same for
+    // two curves of different superelevation meeting directly; equal banks are fine.
+    let e = Track::new(spec(vec![
+        Section::Tangent { length: 30.0 },
+        curve(60.0, 230.0, Hand::Right, 0.0698),
+    ]))
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TrackError::BankStep {
+                first: 0,
+                second: 1,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("Spiral"), "{e}");
+    assert!(matches!(
+        Track::new(spec(vec![
+            curve(60.0, 300.0, Hand::Right, 0.05),
+            curve(60.0, 250.0, Hand::Right, 0.08),
+        ])),
+        Err(TrackError::BankStep { .. })
+    ));
+    assert!(Track::new(spec(vec![
+        Section::Tangent { length: 30.0 },
+        curve(60.0, 230.0, Hand::Right, 0.0),
+        curve(60.0, 200.0, Hand::Right, 0.0),
+    ]))
+    .is_ok());
     assert!(matches!(
         Track::new(spec(vec![Section::Tangent { length: 0.0 }])),
         Err(TrackError::InvalidSection {
