@@ -777,6 +777,7 @@ fn stiffness_along_run(
             .a
             .eigen()
             .map_err(|e| CliError::Internal(format!("eigen-decomposition at t = {t}: {e:?}")))?;
+        dycurv_solvers::clear_upper_vector_state();
         let s = eig.S();
         let u = eig.U();
         let mut entries = Vec::with_capacity(n);

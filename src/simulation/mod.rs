@@ -375,17 +375,21 @@ impl PreparedRun {
             SolverChoice::Rk4 => {
                 let schedule =
                     rk4_schedule.unwrap_or(StepSchedule::ByModeClass(vec![7.5e-4, 5e-4]));
-                // the step of the initial mode against the initial state's eigenvalues (the
-                // linearisation's evaluations do not count as the run's, and the modes are
-                // set again before the run)
+                self.rk4_schedule = Some(schedule.clone());
+                let result = Solver::Rk4 {
+                    schedule: schedule.clone(),
+                }
+                .simulate_ode(sys, 0.0, x0, options, progress);
+                // the step of the initial mode against the initial state's eigenvalues, after
+                // the run so that the run's model is untouched by the linearisation (its
+                // evaluations do not count as the run's)
                 let before = sys.rhs_evals();
-                self.rk4_checks = vec![check_rk4_step(sys, 0.0, x0, &schedule)?];
-                self.check_evals += sys.rhs_evals() - before;
                 sys.model_mut()
                     .init_modes(0.0, x0)
                     .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
-                self.rk4_schedule = Some(schedule.clone());
-                Solver::Rk4 { schedule }.simulate_ode(sys, 0.0, x0, options, progress)
+                self.rk4_checks = vec![check_rk4_step(sys, 0.0, x0, &schedule)?];
+                self.check_evals += sys.rhs_evals() - before;
+                result
             }
             SolverChoice::Cvode => Solver::CvodeBdf.simulate_ode(sys, 0.0, x0, options, progress),
             SolverChoice::CvodeAdams => {

@@ -137,6 +137,12 @@ pub fn load(path: &Path) -> Result<Scenario, CliError> {
         column: e.span.start.col,
         message: e.code.to_string(),
     })?;
+    from_def(def, path)
+}
+
+/// Check a scenario definition and convert it to SI, as [`load`] does for a file; `path`
+/// names it in errors (for a definition built in code, the file it was derived from).
+pub fn from_def(def: ScenarioDef, path: &Path) -> Result<Scenario, CliError> {
     let u = def.units;
     let mut sections = Vec::new();
     for (i, s) in def.track.sections.iter().enumerate() {

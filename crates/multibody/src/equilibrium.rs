@@ -506,6 +506,7 @@ fn newton(
         let lu = jac.full_piv_lu();
         let mut step = rhs.clone();
         lu.solve_in_place(step.as_mut());
+        dycurv_solvers::clear_upper_vector_state();
         // singularity check: the step must be finite and solve the linear system
         let mut lin_res: f64 = 0.0;
         let mut finite = true;
@@ -660,6 +661,7 @@ pub fn pseudo_transient(
                 d[(i, 0)] = f[i];
             }
             a.full_piv_lu().solve_in_place(d.as_mut());
+            dycurv_solvers::clear_upper_vector_state();
             for i in 0..n {
                 xt[i] = x[i] + d[(i, 0)];
             }

@@ -36,6 +36,7 @@ pub fn linearise(sys: &mut MbsSystem, t: f64, x: &[f64]) -> Result<Linearisation
     let eig = a
         .eigen()
         .map_err(|e| EvalError::Fatal(format!("eigen-decomposition failed: {e:?}")))?;
+    dycurv_solvers::clear_upper_vector_state();
     let n = a.nrows();
     let s = eig.S();
     let u = eig.U();

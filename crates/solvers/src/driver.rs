@@ -47,6 +47,7 @@ impl Solver {
         options: &Options,
         progress: Option<&mut dyn FnMut(f64)>,
     ) -> SimResult {
+        crate::vector_state::clear_upper_vector_state();
         let start = Instant::now();
         let n = model.ode_dim();
         let with_yp = matches!(self, Solver::Ida);
@@ -102,6 +103,7 @@ impl Solver {
         options: &Options,
         progress: Option<&mut dyn FnMut(f64)>,
     ) -> SimResult {
+        crate::vector_state::clear_upper_vector_state();
         let start = Instant::now();
         let n = model.dae_dim();
         let mut run = Run::new(self.name(), n, true, t0, y0, options, progress);

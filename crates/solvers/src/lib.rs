@@ -66,8 +66,10 @@ pub mod result;
 mod rk4;
 pub mod sundials;
 pub mod system;
+pub mod vector_state;
 
 pub use error::{ErrorKind, SolverError};
 pub use options::{EventWindow, Options, Solver, StepSchedule, Tolerance};
 pub use result::{EventKind, EventRecord, FiredGuard, SimResult, Stats, Trajectory};
 pub use system::*;
+pub use vector_state::clear_upper_vector_state;
