@@ -2,8 +2,8 @@
 //! our copy): the peak lateral force of the conventional car's leading outer wheel, new AAR
 //! wheels, entering the 10 degree curve at its balance speed of 45 ft/s through smooth spirals
 //! of different lengths. Each case is the baseline scenario with the spiral's length changed in
-//! code (`scenario::from_def`) and the duration set to leave the rear wheelset four seconds in
-//! the curve; CVODE. Prints a Markdown table; with `--plot DIR` also writes
+//! code (`scenario::from_def`) and the duration set to leave the rear wheelset at least four
+//! seconds in the curve (and never shorter than the baseline's 9 s); CVODE. Prints a Markdown table; with `--plot DIR` also writes
 //! `spiral_length.png|svg` there.
 //!
 //! ```sh
@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 *l = length;
             }
         }
-        def.duration = (length + truck_centres + wheelbase) / def.speed + 4.0;
+        def.duration = ((length + truck_centres + wheelbase) / def.speed + 4.0).max(base.duration);
         let scn = scenario::from_def(def, base_path)?;
         let data = simulate(Path::new(model), scn, SolverChoice::Cvode, None, None, None)?;
         let dir = std::env::temp_dir().join(format!("dycurv-spiral-{length}"));
