@@ -11,8 +11,7 @@
 //! ```
 
 use dycurv::commands::SolverChoice;
-use dycurv::output::RunDir;
-use dycurv::simulation::summary::write_outputs;
+use dycurv::simulation::summary::write_run_folder;
 use dycurv::simulation::{scenario, simulate};
 use dycurv_multibody::units::UnitSystem;
 use std::path::Path;
@@ -47,16 +46,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .to_string_lossy()
                 .to_string();
             let dir = std::env::temp_dir().join(format!("dycurv-curvature-{stem}-{degree}"));
-            let mut rd = RunDir::create(&dir, "curvature_study")?;
-            let s = write_outputs(&data, UnitSystem::Us, &mut rd, model)?;
-            rd.finish()?;
+            let s = write_run_folder(&data, UnitSystem::Us, &dir, "curvature_study", model)?;
             let f = &s.flanging_wheel.lateral_force;
             let w = &s.contact_work.leading_outer_wheel;
             let flange = s
-                .events
-                .iter()
-                .find(|e| e.wheelset == "ws1" && e.wheel_role == "outer" && e.to == "2pt")
-                .map(|e| format!("{:.3}", e.t))
+                .first_flange_contact("ws1")
+                .map(|t| format!("{t:.3}"))
                 .unwrap_or_else(|| "never".into());
             let pct = |peak: f64, steady: f64| 100.0 * (peak - steady) / steady;
             println!(

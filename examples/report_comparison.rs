@@ -9,8 +9,7 @@
 //! ```
 
 use dycurv::commands::SolverChoice;
-use dycurv::output::RunDir;
-use dycurv::simulation::summary::write_outputs;
+use dycurv::simulation::summary::write_run_folder;
 use dycurv::simulation::{scenario, simulate};
 use dycurv_multibody::units::UnitSystem;
 use std::path::Path;
@@ -55,15 +54,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .unwrap_or_default()
                 .to_string_lossy()
         ));
-        let mut rd = RunDir::create(&dir, "report_comparison")?;
-        let s = write_outputs(&data, UnitSystem::Us, &mut rd, model)?;
-        rd.finish()?;
-        let first = s
-            .events
-            .iter()
-            .find(|e| e.wheelset == "ws1" && e.wheel_role == "outer")
-            .map(|e| e.t)
-            .unwrap_or(f64::INFINITY);
+        let s = write_run_folder(&data, UnitSystem::Us, &dir, "report_comparison", model)?;
+        let first = s.first_flange_contact("ws1").unwrap_or(f64::INFINITY);
         let f = &s.flanging_wheel.lateral_force;
         let w = &s.contact_work.leading_outer_wheel;
         let rows = [
@@ -87,12 +79,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
         }
         println!("| {label} | leading outer wheel meets the flange (s) | {:.3} | {first:.3} | {:+.3} s |", rep[4], first - rep[4]);
-        let rear = s
-            .events
-            .iter()
-            .find(|e| e.wheelset == "ws3" && e.wheel_role == "outer")
-            .map(|e| e.t)
-            .unwrap_or(f64::INFINITY);
+        let rear = s.first_flange_contact("ws3").unwrap_or(f64::INFINITY);
         let ws = &s.wheelsets;
         let rows = [
             (

@@ -11,8 +11,8 @@
 //! ```
 
 use dycurv::commands::SolverChoice;
-use dycurv::output::{Figure, Panel, RunDir};
-use dycurv::simulation::summary::write_outputs;
+use dycurv::output::{Figure, Panel};
+use dycurv::simulation::summary::write_run_folder;
 use dycurv::simulation::{scenario, simulate};
 use dycurv_multibody::units::UnitSystem;
 use dycurv_rail::track::Section;
@@ -46,16 +46,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let scn = scenario::from_def(def, base_path)?;
         let data = simulate(Path::new(model), scn, SolverChoice::Cvode, None, None, None)?;
         let dir = std::env::temp_dir().join(format!("dycurv-spiral-{length}"));
-        let mut rd = RunDir::create(&dir, "spiral_length_study")?;
-        let s = write_outputs(&data, UnitSystem::Us, &mut rd, model)?;
-        rd.finish()?;
+        let s = write_run_folder(&data, UnitSystem::Us, &dir, "spiral_length_study", model)?;
         let f = &s.flanging_wheel.lateral_force;
         let w = &s.contact_work.leading_outer_wheel;
         let flange = s
-            .events
-            .iter()
-            .find(|e| e.wheelset == "ws1" && e.wheel_role == "outer" && e.to == "2pt")
-            .map(|e| format!("{:.3}", e.t))
+            .first_flange_contact("ws1")
+            .map(|t| format!("{t:.3}"))
             .unwrap_or_else(|| "never".into());
         println!(
             "| {length:.0} | {:.0} | {:.0} | {:.3} | {:.0} | {:.1} | {:.1} | {flange} |",

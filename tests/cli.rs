@@ -21,6 +21,35 @@ fn scratch(name: &str) -> PathBuf {
     p
 }
 
+/// `dycurv run` of the conventional new-AAR car on the baseline scenario with its text
+/// edited by `edit` (which must change it), written as `file` in the scratch folder `tag`.
+/// Returns the exit code, stderr, and whether the run's output folder exists afterwards.
+fn run_edited_scenario(
+    tag: &str,
+    file: &str,
+    edit: impl Fn(&str) -> String,
+) -> (Option<i32>, String, bool) {
+    let dir = scratch(tag);
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string("models/scenarios/curve-entry-10deg.ron").unwrap();
+    let edited = edit(&base);
+    assert_ne!(edited, base, "the edit did not change the scenario");
+    let scn = dir.join(file);
+    std::fs::write(&scn, edited).unwrap();
+    let out = dir.join("out");
+    let o = dycurv(&[
+        "run",
+        "models/conventional-new-aar.ron",
+        "--scenario",
+        scn.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let exists = out.exists();
+    let _ = std::fs::remove_dir_all(&dir);
+    (o.status.code(), text(&o.stderr), exists)
+}
+
 #[test]
 fn help_explains_every_subcommand_and_the_exit_codes() {
     let out = dycurv(&["--help"]);
@@ -391,36 +420,19 @@ fn run_writes_every_history_column_with_its_unit() {
 /// the field, before anything runs.
 #[test]
 fn scenario_with_bad_irregularity_names_the_field() {
-    let dir = scratch("irregular");
-    std::fs::create_dir_all(&dir).unwrap();
-    let base = std::fs::read_to_string("models/scenarios/curve-entry-10deg.ron").unwrap();
     let needle = "bank_axis: LowRail(half_distance: 2.32),";
-    assert!(base.contains(needle));
-    let scn = dir.join("irregular.ron");
-    std::fs::write(
-        &scn,
+    let (code, err, out) = run_edited_scenario("irregular", "irregular.ron", |base| {
         base.replace(
             needle,
             &format!("{needle}\n        alignment: Some(Sines([(amplitude: 0.01, wavelength: -60.0, phase: 0.0)])),"),
-        ),
-    )
-    .unwrap();
-    let o = dycurv(&[
-        "run",
-        "models/conventional-new-aar.ron",
-        "--scenario",
-        scn.to_str().unwrap(),
-        "--out",
-        dir.join("out").to_str().unwrap(),
-    ]);
-    let err = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+        )
+    });
+    assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("irregular.ron") && err.contains("alignment") && err.contains("wavelength"),
         "{err}"
     );
-    assert!(!dir.join("out").join("summary.json").exists());
-    let _ = std::fs::remove_dir_all(&dir);
+    assert!(!out, "an output folder was written");
 }
 
 /// `--rk4-step`: below the stability bound of the centre-plate friction band (about 0.35 ms on
@@ -559,36 +571,18 @@ fn rk4_warns_when_its_step_exceeds_the_linear_stability_bound() {
 /// and no output folder is written.
 #[test]
 fn scenario_with_bad_bdf_order_names_the_field() {
-    let dir = scratch("max-order");
-    std::fs::create_dir_all(&dir).unwrap();
-    let base = std::fs::read_to_string("models/scenarios/curve-entry-10deg.ron").unwrap();
-    let needle = "rtol: 1e-6,";
-    assert!(base.contains(needle));
     for bad in ["0", "6"] {
-        let scn = dir.join(format!("order-{bad}.ron"));
-        std::fs::write(
-            &scn,
-            base.replace(needle, &format!("{needle}\n    max_order: {bad},")),
-        )
-        .unwrap();
-        let out = dir.join(format!("out-{bad}"));
-        let o = dycurv(&[
-            "run",
-            "models/conventional-new-aar.ron",
-            "--scenario",
-            scn.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        let err = text(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{err}");
-        assert!(
-            err.contains(&format!("order-{bad}.ron")) && err.contains("max_order"),
-            "{err}"
-        );
-        assert!(!out.exists(), "{bad}: wrote {}", out.display());
+        let file = format!("order-{bad}.ron");
+        let (code, err, out) = run_edited_scenario("max-order", &file, |base| {
+            base.replace(
+                "rtol: 1e-6,",
+                &format!("rtol: 1e-6,\n    max_order: {bad},"),
+            )
+        });
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains(&file) && err.contains("max_order"), "{err}");
+        assert!(!out, "{bad}: an output folder was written");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A curve entered without a spiral may not step in superelevation (a step in the rails; the
@@ -596,28 +590,13 @@ fn scenario_with_bad_bdf_order_names_the_field() {
 /// exit 2, naming the scenario file and the sections, before any output folder is made.
 #[test]
 fn superelevation_step_without_a_spiral_is_bad_input() {
-    let dir = scratch("bank-step");
-    std::fs::create_dir_all(&dir).unwrap();
-    let base = std::fs::read_to_string("models/scenarios/curve-entry-10deg.ron").unwrap();
-    let spiral = "Spiral(length: 150.0, shape: Smooth),";
-    assert!(base.contains(spiral));
-    let scn = dir.join("no-spiral.ron");
-    std::fs::write(&scn, base.replace(spiral, "")).unwrap();
-    let out = dir.join("out");
-    let o = dycurv(&[
-        "run",
-        "models/conventional-new-aar.ron",
-        "--scenario",
-        scn.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let err = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (code, err, out) = run_edited_scenario("bank-step", "no-spiral.ron", |base| {
+        base.replace("Spiral(length: 150.0, shape: Smooth),", "")
+    });
+    assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("no-spiral.ron") && err.contains("sections[0] and sections[1]"),
         "{err}"
     );
-    assert!(!out.exists(), "wrote {}", out.display());
-    let _ = std::fs::remove_dir_all(&dir);
+    assert!(!out, "an output folder was written");
 }

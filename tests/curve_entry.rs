@@ -22,11 +22,7 @@ fn run(model: &str, solver: SolverChoice) -> (RunData, Summary) {
 
 /// Time of the first contact event at the leading wheelset's outer wheel (its flange contact).
 fn first_lead_flange_contact(s: &Summary) -> f64 {
-    s.events
-        .iter()
-        .find(|e| e.wheelset == "ws1" && e.wheel_role == "outer")
-        .expect("flange contact")
-        .t
+    s.first_flange_contact("ws1").expect("flange contact")
 }
 
 fn within(value: f64, reference: f64, tol: f64) -> bool {

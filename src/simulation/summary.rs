@@ -146,6 +146,33 @@ pub struct Summary {
     pub solver: serde_json::Value,
 }
 
+impl Summary {
+    /// Time of the first event at which `wheelset`'s outer (flanging) wheel goes from
+    /// single-point tread to two-point contact: where it meets its flange.
+    pub fn first_flange_contact(&self, wheelset: &str) -> Option<f64> {
+        self.events
+            .iter()
+            .find(|e| e.wheelset == wheelset && e.wheel_role == "outer" && e.to == "2pt")
+            .map(|e| e.t)
+    }
+}
+
+/// Write `run`'s outputs into a new output folder `dir` (history, summary, plots, manifest;
+/// as `dycurv run` does; `command` goes into the manifest in place of a command line, and
+/// `model_path` into the summary) and return its summary.
+pub fn write_run_folder(
+    run: &RunData,
+    units: UnitSystem,
+    dir: &std::path::Path,
+    command: &str,
+    model_path: &str,
+) -> Result<Summary, CliError> {
+    let mut rd = RunDir::create(dir, command)?;
+    let s = write_outputs(run, units, &mut rd, model_path)?;
+    rd.finish()?;
+    Ok(s)
+}
+
 fn series(run: &RunData, f: impl Fn(&[f64], &[f64]) -> f64) -> Vec<f64> {
     run.channels
         .iter()

@@ -86,14 +86,12 @@ pub fn summarise(
     static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-{k}"));
-    let mut rd = dycurv::output::RunDir::create(&dir, "test").expect("run dir");
-    let s = dycurv::simulation::summary::write_outputs(
+    dycurv::simulation::summary::write_run_folder(
         data,
         dycurv_multibody::units::UnitSystem::Us,
-        &mut rd,
+        &dir,
+        "test",
         name,
     )
-    .expect("outputs");
-    rd.finish().expect("finish");
-    s
+    .expect("outputs")
 }
