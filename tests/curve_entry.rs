@@ -389,7 +389,8 @@ fn user_supplied_contact_functions_reproduce_the_computed_geometry() {
 /// slope, 1251 slug ft^2 / 1e7 ft-lb-s/rad = 0.125 ms, so RK4 needs steps below about 0.35 ms).
 /// The torque, capped at `T_o`, does not diverge but chatters across the band for the rest of
 /// the run, and the flanging force keeps varying by 2.7 % of its mean over the last second
-/// (settled means at most 2 %). CVODE and IDA settle. Kept as a known deviation.
+/// (133 lb; settled means at most 2 % of the mean or 0.5 % of the wheel load, here 99 lb).
+/// CVODE and IDA settle. Kept as a known deviation.
 #[test]
 #[ignore = "known deviation: the report's RK4 steps chatter in the centre-plate friction band on this car"]
 fn conventional_new_aar_settles_with_the_1983_scheme() {
