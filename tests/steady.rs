@@ -184,10 +184,21 @@ fn rigid_bogie_takes_the_classical_angles_of_attack_and_offsets() {
 /// The 10 degree curve (chord definition) at 45 ft/s with 6 in superelevation over 4.64 ft,
 /// as in the report's baseline.
 fn baseline(model: &str, cp: CentrePlateArg) -> SteadySolution {
+    curve_of_table_3_1(model, cp, 10.0, 45.0)
+}
+
+/// A curve of `degree` degrees (chord definition) at `speed_ft_s` with the report's 6 in
+/// superelevation over 4.64 ft (the curves of its Table 3.1).
+fn curve_of_table_3_1(
+    model: &str,
+    cp: CentrePlateArg,
+    degree: f64,
+    speed_ft_s: f64,
+) -> SteadySolution {
     let ft = 0.3048;
-    let radius = radius_from_degree_chord(10.0).unwrap();
+    let radius = radius_from_degree_chord(degree).unwrap();
     let bank = (0.5_f64 / 4.64).asin();
-    solve(model, radius, 45.0 * ft, bank, cp)
+    solve(model, radius, speed_ft_s * ft, bank, cp)
 }
 
 fn lb(n: f64) -> f64 {
@@ -276,8 +287,8 @@ fn breakaway_torque_raises_the_flanging_force_of_every_car() {
     }
 }
 
-fn dynamic(model: &str) -> Summary {
-    let scn = scenario::load(Path::new("models/scenarios/curve-entry-10deg.ron")).unwrap();
+fn dynamic(model: &str, scenario_file: &str) -> Summary {
+    let scn = scenario::load(Path::new(scenario_file)).unwrap();
     let data = simulate(Path::new(model), scn, SolverChoice::Cvode, None, None, None).unwrap();
     assert!(data.result.error.is_none(), "{model}");
     // the centre-plate friction has decayed: its mean over the steady window is below 3 % of
@@ -311,13 +322,25 @@ fn dynamic(model: &str) -> Summary {
 
 /// (4) With zero centre-plate torque the steady state is the state the time simulation of the
 /// same car settles to in the constant-radius curve (report section 3.6: at rest the viscous
-/// band gives no torque): flanging force, contact work, excursions within 1 %; angles of attack
-/// within 1 % of the leading wheelset's.
+/// band gives no torque): flanging force and contact work within 1 %; excursions and angles of
+/// attack within 1 % of the leading wheelset's (a trailing wheelset may sit near the centre,
+/// at -0.04 in). On the baseline 10 degree curve and on the 2.5 and
+/// 20 degree curves of the report's Table 3.1 (90 and 30 ft/s), where the trailing wheelsets
+/// of some cars sit near the inner flange.
 #[test]
 fn zero_torque_steady_state_is_the_settled_dynamic_state() {
-    for car in CARS {
-        let d = dynamic(car);
-        let s = baseline(car, CentrePlateArg::Zero);
+    for (degree, speed, scenario_file, car) in [
+        (10.0, 45.0, "models/scenarios/curve-entry-10deg.ron"),
+        (2.5, 90.0, "models/scenarios/curve-entry-2.5deg.ron"),
+        (20.0, 30.0, "models/scenarios/curve-entry-20deg.ron"),
+    ]
+    .into_iter()
+    .flat_map(|(d, v, f)| CARS.into_iter().map(move |c| (d, v, f, c)))
+    {
+        let car = &format!("{car} at {degree} deg");
+        let model = car.split(' ').next().unwrap();
+        let d = dynamic(model, scenario_file);
+        let s = curve_of_table_3_1(model, CentrePlateArg::Zero, degree, speed);
         let close = |what: &str, steady: f64, dynamic: f64, scale: f64| {
             assert!(
                 (steady - dynamic).abs() <= 0.01 * scale.abs(),
@@ -354,14 +377,10 @@ fn zero_torque_steady_state_is_the_settled_dynamic_state() {
             }
         }
         let a_lead = d.wheelsets[0].angle_of_attack_ss_deg;
+        let y_lead = d.wheelsets[0].lateral_excursion_ss;
         for (ws, wd) in s.wheelsets.iter().zip(&d.wheelsets) {
             let y = UnitSystem::Us.from_si(ws.lateral_excursion, Quantity::SmallLength);
-            close(
-                &ws.name,
-                y,
-                wd.lateral_excursion_ss,
-                wd.lateral_excursion_ss,
-            );
+            close(&ws.name, y, wd.lateral_excursion_ss, y_lead);
             close(
                 &ws.name,
                 ws.angle_of_attack.to_degrees(),
