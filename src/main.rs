@@ -4,7 +4,9 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use dycurv::commands::{self, CompareArgs, GeometryArgs, RunArgs, StabilityArgs, SteadyArgs};
+use dycurv::commands::{
+    self, BatchArgs, CompareArgs, GeometryArgs, RunArgs, StabilityArgs, SteadyArgs,
+};
 use dycurv::error::CliError;
 
 const ABOUT: &str = "Rail vehicle dynamics: dynamic curving, steady curving and hunting \
@@ -27,6 +29,7 @@ Examples:
   dycurv run models/conventional-new-aar.ron --scenario models/scenarios/curve-entry-10deg.ron --out out/curve-entry
   dycurv steady models/conventional-new-aar.ron --degree 2.5,5,10,20 --speed 45ft/s --superelevation 6.2 --out out/steady
   dycurv stability models/conventional-new-aar.ron --speeds 40,60,80,100 --units us --out out/stability
+  dycurv batch models/*-new-aar.ron --scenarios models/scenarios/curve-entry-5deg.ron,models/scenarios/curve-entry-10deg.ron --out out/batch
 
 Exit codes:
   0  success
@@ -89,6 +92,18 @@ enum Command {
     /// Example: dycurv stability models/conventional-new-aar.ron --speeds 40,60,80mph --out
     /// out/stability
     Stability(StabilityArgs),
+
+    /// Run every model on every scenario, in parallel, and tabulate the results.
+    ///
+    /// Every file is checked before anything runs. Each case writes its own output folder
+    /// (as `dycurv run`) under `cases/`; the batch folder holds `batch.csv`, `batch.json` and
+    /// `batch.md` with one row per case. A case whose solver fails keeps its results up to
+    /// the failure and the others go on; the batch then exits with 3.
+    ///
+    /// Example: dycurv batch models/conventional-new-aar.ron models/radial-new-aar.ron
+    /// --scenarios models/scenarios/curve-entry-5deg.ron,models/scenarios/curve-entry-10deg.ron
+    /// --out out/batch
+    Batch(BatchArgs),
 }
 
 /// Checks that every input file named on the command line exists and is a file, so that a
@@ -107,6 +122,10 @@ fn check_inputs(command: &Command) -> Result<(), CliError> {
         }
         Command::Steady(a) => files.push(&a.model),
         Command::Stability(a) => files.push(&a.model),
+        Command::Batch(a) => {
+            files.extend(a.models.iter().map(|p| p.as_path()));
+            files.extend(a.scenarios.iter().map(|p| p.as_path()));
+        }
     }
     for f in files {
         if let Err(e) = std::fs::File::open(f) {
@@ -130,6 +149,7 @@ fn dispatch(command: &Command) -> Result<(), CliError> {
         Command::Compare(a) => commands::run::compare(a),
         Command::Steady(a) => commands::run::steady(a),
         Command::Stability(a) => commands::run::stability(a),
+        Command::Batch(a) => commands::run::batch(a),
     }
 }
 

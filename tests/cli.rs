@@ -600,3 +600,90 @@ fn superelevation_step_without_a_spiral_is_bad_input() {
     );
     assert!(!out, "an output folder was written");
 }
+
+/// `dycurv batch`: every model on every scenario, two at a time. The table has a row per
+/// case, each case folder holds the `dycurv run` outputs, and a case run in the batch gives
+/// the same summary as the same case run alone (the cases share nothing). A missing input
+/// file is bad input (exit 2) before anything runs or is written.
+#[test]
+fn batch_runs_every_model_on_every_scenario_as_run_does() {
+    let dir = scratch("batch");
+    let models = ["models/conventional-new-aar.ron", "models/fsr1-new-aar.ron"];
+    let out = dycurv(&[
+        "batch",
+        models[0],
+        models[1],
+        "--scenarios",
+        "models/scenarios/curve-entry-5deg.ron",
+        "--jobs",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let table: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("batch.json")).unwrap()).unwrap();
+    let cases = table["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    let csv = std::fs::read_to_string(dir.join("batch.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(dir.join("batch.md").exists() && dir.join("manifest.json").exists());
+    for (case, model) in cases.iter().zip(models) {
+        assert_eq!(case["status"], "ok");
+        assert_eq!(case["model"], model);
+        let folder = dir.join(case["folder"].as_str().unwrap());
+        let in_batch: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap())
+                .unwrap();
+        assert!(folder.join("history.csv").exists());
+        let alone_dir = scratch("batch-alone");
+        let o = dycurv(&[
+            "run",
+            model,
+            "--scenario",
+            "models/scenarios/curve-entry-5deg.ron",
+            "--out",
+            alone_dir.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        let alone: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(alone_dir.join("summary.json")).unwrap())
+                .unwrap();
+        for k in ["steady_state", "peak"] {
+            let a = alone["flanging_wheel"]["lateral_force"][k]
+                .as_f64()
+                .unwrap();
+            assert_eq!(
+                in_batch["flanging_wheel"]["lateral_force"][k]
+                    .as_f64()
+                    .unwrap(),
+                a,
+                "{model} {k}"
+            );
+        }
+        assert_eq!(
+            case["force_steady"].as_f64().unwrap(),
+            alone["flanging_wheel"]["lateral_force"]["steady_state"]
+                .as_f64()
+                .unwrap()
+        );
+        let _ = std::fs::remove_dir_all(&alone_dir);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let bad = scratch("batch-bad");
+    let out = dycurv(&[
+        "batch",
+        models[0],
+        "--scenarios",
+        "models/scenarios/curve-entry-5deg.ron,models/scenarios/no-such-file.ron",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("no-such-file.ron"));
+    assert!(
+        !bad.exists(),
+        "a batch with a missing file wrote {}",
+        bad.display()
+    );
+}

@@ -390,13 +390,33 @@ pub struct GeometryArgs {
     pub units: Option<UnitsArg>,
 }
 
-/// Entry points of the simulation subcommands.
-///
-/// Placeholder until the lead engineer's `src/commands/run.rs` exists: replace this inline
-/// module by `pub mod run;` (the functions keep these names and signatures, which `main.rs`
-/// calls).
+/// Arguments of `dycurv batch`: every model on every scenario.
+#[derive(Debug, Clone, Args)]
+pub struct BatchArgs {
+    /// Vehicle model files (RON), one or more, e.g. `models/*.ron`.
+    #[arg(required = true, num_args = 1..)]
+    pub models: Vec<PathBuf>,
+    /// Scenario files (RON), comma-separated or repeated; every model runs on every one.
+    /// Default: `models/scenarios/curve-entry-10deg.ron`.
+    #[arg(long, value_delimiter = ',', value_name = "FILE")]
+    pub scenarios: Vec<PathBuf>,
+    /// Time integrator for every case; default: the one each scenario names.
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverChoice>,
+    /// Batch output folder: `batch.csv|json|md` and `cases/<model>--<scenario>/`.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Unit system of the results; default: that of the first model file.
+    #[arg(long, value_enum)]
+    pub units: Option<UnitsArg>,
+    /// Cases run at the same time (threads); default: the number of CPUs.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(usize))]
+    pub jobs: Option<usize>,
+}
+
+/// Entry points of the simulation subcommands (implemented in [`crate::simulation`]).
 pub mod run {
-    use super::{CompareArgs, RunArgs, StabilityArgs, SteadyArgs};
+    use super::{BatchArgs, CompareArgs, RunArgs, StabilityArgs, SteadyArgs};
     use crate::error::CliError;
 
     /// `dycurv run`: one transient simulation (see [`crate::simulation::command`]).
@@ -418,6 +438,12 @@ pub mod run {
     /// [`crate::simulation::stability`]).
     pub fn stability(args: &StabilityArgs) -> Result<(), CliError> {
         crate::simulation::stability::stability_main(args)
+    }
+
+    /// `dycurv batch`: every model on every scenario, in parallel (see
+    /// [`crate::simulation::batch`]).
+    pub fn batch(args: &BatchArgs) -> Result<(), CliError> {
+        crate::simulation::batch::batch_main(args)
     }
 }
 

@@ -1,6 +1,7 @@
 //! Transient runs of a vehicle model on a scenario: building the model, running a solver,
 //! evaluating the per-sample outputs, and the curving summary.
 
+pub mod batch;
 pub mod command;
 pub mod compare;
 pub mod scenario;

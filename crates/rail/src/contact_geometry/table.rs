@@ -708,7 +708,18 @@ pub fn compute_cached(
         path: path.clone(),
         message: format!("cannot serialise the table: {e}"),
     })?;
-    std::fs::write(&path, json).map_err(|error| GeometryError::Io {
+    // written under a name of its own and renamed into place, so that runs in parallel (a
+    // batch, or processes sharing the cache) never read a half-written table
+    let tmp = path.with_extension(format!(
+        "json.{}-{:?}.tmp",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    std::fs::write(&tmp, json).map_err(|error| GeometryError::Io {
+        path: tmp.clone(),
+        error,
+    })?;
+    std::fs::rename(&tmp, &path).map_err(|error| GeometryError::Io {
         path: path.clone(),
         error,
     })?;

@@ -1,0 +1,319 @@
+//! `dycurv batch`: every model on every scenario, in parallel, with one results table.
+//!
+//! Every input file is read and checked before anything runs (a bad file is bad input, exit
+//! 2, and nothing is written). Each case then runs as `dycurv run` would and writes its own
+//! output folder `cases/<model>--<scenario>/`; a case whose solver fails keeps its results up
+//! to the failure there (marked `INCOMPLETE`) and the batch goes on. The batch folder holds
+//! `batch.csv`, `batch.json` and `batch.md`, one row per case, and the batch exits 3 if any
+//! case failed.
+
+use super::{choose_solver, scenario, simulate, summary};
+use crate::commands::{BatchArgs, UnitsArg};
+use crate::error::CliError;
+use crate::output::RunDir;
+use dycurv_multibody::units::UnitSystem;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// One row of the batch table (values in the batch's unit system).
+#[derive(Debug, Clone, Serialize)]
+pub struct BatchRow {
+    /// Model file.
+    pub model: String,
+    /// Scenario file.
+    pub scenario: String,
+    /// Solver used.
+    pub solver: String,
+    /// `ok`, or `solver failure` / `error` with `message`.
+    pub status: String,
+    /// Whether the run settled in the main curve (see `summary.json`).
+    pub settled: Option<bool>,
+    /// Flanging wheel lateral force: steady, peak, time of the peak.
+    pub force_steady: Option<f64>,
+    /// Peak flanging wheel lateral force.
+    pub force_peak: Option<f64>,
+    /// Time of that peak (s).
+    pub t_force_peak: Option<f64>,
+    /// Largest L/V of the flanging wheel.
+    pub l_over_v_peak: Option<f64>,
+    /// Leading outer wheel contact work: steady, peak.
+    pub work_steady: Option<f64>,
+    /// Peak leading outer wheel work.
+    pub work_peak: Option<f64>,
+    /// Vehicle contact work, steady.
+    pub vehicle_work_steady: Option<f64>,
+    /// First flange contact of the leading wheelset's outer wheel (s), if any.
+    pub first_flange_contact: Option<f64>,
+    /// Solver wall time (s).
+    pub wall_time_s: Option<f64>,
+    /// The case's output folder, relative to the batch folder.
+    pub folder: String,
+    /// Failure message, if any.
+    pub message: String,
+}
+
+struct Case {
+    model: PathBuf,
+    scenario: PathBuf,
+    folder: String,
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "case".into())
+}
+
+/// Entry point of `dycurv batch`.
+pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
+    let scenarios: Vec<PathBuf> = if args.scenarios.is_empty() {
+        vec![PathBuf::from(super::command::DEFAULT_SCENARIO)]
+    } else {
+        args.scenarios.clone()
+    };
+    // read and check every input first
+    let mut first_units = None;
+    for m in &args.models {
+        let v = dycurv_rail::vehicle::load(m).map_err(|e| CliError::Input(Box::new(e)))?;
+        first_units.get_or_insert(v.units);
+    }
+    for s in &scenarios {
+        scenario::load(s)?;
+    }
+    let units = match args.units {
+        Some(UnitsArg::Si) => UnitSystem::Si,
+        Some(UnitsArg::Us) => UnitSystem::Us,
+        None => first_units.unwrap_or(UnitSystem::Si),
+    };
+    let mut cases = Vec::new();
+    for m in &args.models {
+        for s in &scenarios {
+            let base = format!("{}--{}", stem(m), stem(s));
+            let mut folder = base.clone();
+            let mut k = 2;
+            while cases.iter().any(|c: &Case| c.folder == folder) {
+                folder = format!("{base}-{k}");
+                k += 1;
+            }
+            cases.push(Case {
+                model: m.clone(),
+                scenario: s.clone(),
+                folder,
+            });
+        }
+    }
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let mut dir = RunDir::create(&args.out, command.clone())?;
+    dir.set_metadata("units", units.name());
+    dir.set_metadata("cases", cases.len());
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, cases.len().max(1));
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let rows: Mutex<Vec<Option<BatchRow>>> = Mutex::new(vec![None; cases.len()]);
+    let root = dir.root().to_path_buf();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                let Some(case) = cases.get(k) else { break };
+                let row = run_case(case, &root, args, units, &command);
+                let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                eprintln!(
+                    "[{n}/{}] {} on {}: {}{}",
+                    cases.len(),
+                    case.model.display(),
+                    case.scenario.display(),
+                    row.status,
+                    row.wall_time_s
+                        .map(|w| format!(" ({:.0} ms)", 1e3 * w))
+                        .unwrap_or_default()
+                );
+                if let Ok(mut r) = rows.lock() {
+                    r[k] = Some(row);
+                }
+            });
+        }
+    });
+    let rows: Vec<BatchRow> = rows
+        .into_inner()
+        .map_err(|_| CliError::Internal("a batch worker panicked".into()))?
+        .into_iter()
+        .flatten()
+        .collect();
+    if rows.len() != cases.len() {
+        return Err(CliError::Internal(format!(
+            "{} of {} batch cases gave no result",
+            cases.len() - rows.len(),
+            cases.len()
+        )));
+    }
+    let fu = units.label(dycurv_multibody::units::Quantity::Force);
+    let wu = units.label(dycurv_multibody::units::Quantity::WorkPerDistance);
+    dir.write_bytes(
+        "batch.csv",
+        "one row per case: status, settled, flanging force, L/V, work, first flange contact",
+        csv_table(&rows, fu, wu).as_bytes(),
+    )?;
+    dir.write_json(
+        "batch.json",
+        "the batch table with its unit system",
+        &serde_json::json!({
+            "units": units.name(),
+            "force_unit": fu,
+            "work_unit": wu,
+            "cases": rows,
+        }),
+    )?;
+    let md = markdown(&rows, fu, wu);
+    dir.write_bytes("batch.md", "the batch table as Markdown", md.as_bytes())?;
+    print!("{md}");
+    let failed = rows.iter().filter(|r| r.status != "ok").count();
+    let p = dir.finish()?;
+    println!("\nresults in {}", p.display());
+    if failed > 0 {
+        return Err(CliError::Solver {
+            context: format!("{failed} of {} batch cases failed", rows.len()),
+            source: Box::new(std::io::Error::other(
+                "see batch.md and the cases' INCOMPLETE files",
+            )),
+        });
+    }
+    Ok(())
+}
+
+fn run_case(
+    case: &Case,
+    root: &Path,
+    args: &BatchArgs,
+    units: UnitSystem,
+    command: &str,
+) -> BatchRow {
+    let folder = format!("cases/{}", case.folder);
+    let mut row = BatchRow {
+        model: case.model.display().to_string(),
+        scenario: case.scenario.display().to_string(),
+        solver: String::new(),
+        status: "error".into(),
+        settled: None,
+        force_steady: None,
+        force_peak: None,
+        t_force_peak: None,
+        l_over_v_peak: None,
+        work_steady: None,
+        work_peak: None,
+        vehicle_work_steady: None,
+        first_flange_contact: None,
+        wall_time_s: None,
+        folder: folder.clone(),
+        message: String::new(),
+    };
+    let result = (|| -> Result<(), CliError> {
+        let scn = scenario::load(&case.scenario)?;
+        let solver = choose_solver(&scn, args.solver);
+        let data = simulate(&case.model, scn, solver, None, None, None)?;
+        row.solver = data.result.solver.to_string();
+        let mut rd = RunDir::create(root.join(&folder), command)?;
+        rd.set_metadata("model", case.model.display().to_string());
+        rd.set_metadata("scenario", case.scenario.display().to_string());
+        rd.set_metadata("units", units.name());
+        rd.set_metadata("solver", data.result.solver);
+        let s = summary::write_outputs(&data, units, &mut rd, &case.model.display().to_string())?;
+        let f = &s.flanging_wheel.lateral_force;
+        row.settled = s.steady_state["settled"].as_bool();
+        row.force_steady = Some(f.steady_state);
+        row.force_peak = Some(f.peak);
+        row.t_force_peak = Some(f.t_peak);
+        row.l_over_v_peak = Some(s.flanging_wheel.l_over_v.peak);
+        row.work_steady = Some(s.contact_work.leading_outer_wheel.steady_state);
+        row.work_peak = Some(s.contact_work.leading_outer_wheel.peak);
+        row.vehicle_work_steady = Some(s.contact_work.vehicle.steady_state);
+        row.first_flange_contact = s.first_flange_contact("ws1");
+        row.wall_time_s = Some(data.result.stats.wall_time.as_secs_f64());
+        match &data.result.error {
+            None => {
+                rd.finish()?;
+                row.status = "ok".into();
+            }
+            Some(e) => {
+                rd.fail(e)?;
+                row.status = "solver failure".into();
+                row.message = format!(
+                    "{} at t = {:.6} s in mode {}: {e}",
+                    data.result.solver, e.t, e.mode
+                );
+            }
+        }
+        Ok(())
+    })();
+    if let Err(e) = result {
+        row.status = "error".into();
+        row.message = e.report();
+    }
+    row
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map(|x| format!("{x:.digits$}")).unwrap_or_default()
+}
+
+fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
+    let mut s = format!(
+        "model,scenario,solver,status,settled,force_steady [{fu}],force_peak [{fu}],t_force_peak [s],\
+         l_over_v_peak [1],work_steady [{wu}],work_peak [{wu}],vehicle_work_steady [{wu}],\
+         first_flange_contact [s],wall_time [s],folder,message\n"
+    );
+    let q = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+    for r in rows {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            q(&r.model),
+            q(&r.scenario),
+            q(&r.solver),
+            r.status,
+            r.settled.map(|b| b.to_string()).unwrap_or_default(),
+            opt(r.force_steady, 3),
+            opt(r.force_peak, 3),
+            opt(r.t_force_peak, 4),
+            opt(r.l_over_v_peak, 4),
+            opt(r.work_steady, 4),
+            opt(r.work_peak, 4),
+            opt(r.vehicle_work_steady, 4),
+            opt(r.first_flange_contact, 4),
+            opt(r.wall_time_s, 4),
+            q(&r.folder),
+            q(&r.message),
+        ));
+    }
+    s
+}
+
+fn markdown(rows: &[BatchRow], fu: &str, wu: &str) -> String {
+    let mut s = format!(
+        "| model | scenario | status | settled | force steady [{fu}] | force peak [{fu}] | \
+         L/V peak | work steady [{wu}] | work peak [{wu}] | flange contact [s] |\n\
+         |---|---|---|---|---:|---:|---:|---:|---:|---:|\n"
+    );
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            stem(Path::new(&r.model)),
+            stem(Path::new(&r.scenario)),
+            r.status,
+            r.settled.map(|b| b.to_string()).unwrap_or_default(),
+            opt(r.force_steady, 0),
+            opt(r.force_peak, 0),
+            opt(r.l_over_v_peak, 3),
+            opt(r.work_steady, 1),
+            opt(r.work_peak, 1),
+            r.first_flange_contact
+                .map(|t| format!("{t:.3}"))
+                .unwrap_or_else(|| "none".into()),
+        ));
+    }
+    s
+}
