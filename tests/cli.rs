@@ -687,3 +687,58 @@ fn batch_runs_every_model_on_every_scenario_as_run_does() {
         bad.display()
     );
 }
+
+/// A batch case that cannot run (here: its output folder holds a file dycurv did not write)
+/// is reported in the table with its message while the other cases run to the end; the
+/// batch then exits 3 and its table is complete.
+#[test]
+fn batch_keeps_going_past_a_failing_case() {
+    let dir = scratch("batch-failing");
+    // a previous batch made the folder dycurv's
+    let first = dycurv(&[
+        "batch",
+        "models/conventional-new-aar.ron",
+        "--scenarios",
+        "models/scenarios/curve-entry-5deg.ron",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(first.status.code(), Some(0), "{}", text(&first.stderr));
+    let blocked = dir.join("cases/fsr1-new-aar--curve-entry-5deg");
+    std::fs::create_dir_all(&blocked).unwrap();
+    std::fs::write(blocked.join("notes.txt"), "not dycurv's").unwrap();
+    let out = dycurv(&[
+        "batch",
+        "models/conventional-new-aar.ron",
+        "models/fsr1-new-aar.ron",
+        "--scenarios",
+        "models/scenarios/curve-entry-5deg.ron",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
+    let table: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("batch.json")).unwrap()).unwrap();
+    let cases = table["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    assert_eq!(cases[0]["status"], "ok");
+    assert!(dir
+        .join(cases[0]["folder"].as_str().unwrap())
+        .join("summary.json")
+        .exists());
+    assert_eq!(cases[1]["status"], "error");
+    assert!(
+        cases[1]["message"].as_str().unwrap().contains("notes.txt")
+            || cases[1]["message"]
+                .as_str()
+                .unwrap()
+                .contains("fsr1-new-aar--curve-entry-5deg"),
+        "{}",
+        cases[1]["message"]
+    );
+    assert!(
+        blocked.join("notes.txt").exists(),
+        "the foreign file was removed"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
