@@ -486,3 +486,27 @@ fn curvature_study_runs_settle_and_solvers_agree() {
         }
     }
 }
+
+/// A steady window holding fewer than two samples, or spanning less than half its length,
+/// gives no grounds to call a run settled: a 2 ms window (below the 5 ms output interval) at
+/// the end of a 4.6 s run, 0.04 s after the rear wheelset entered the curve and with the car
+/// far from its settled state, is reported as not settled.
+#[test]
+fn a_window_without_samples_to_judge_by_is_not_settled() {
+    let path = Path::new(SCENARIO);
+    let mut def = scenario::load(path).expect("scenario").def;
+    def.duration = 4.6;
+    def.steady_window = 0.002;
+    let scn = scenario::from_def(def, path).expect("scenario");
+    let data = simulate(
+        Path::new("models/conventional-new-aar.ron"),
+        scn,
+        SolverChoice::Cvode,
+        None,
+        None,
+        None,
+    )
+    .expect("run");
+    let s = common::summarise(&data, "short-window");
+    assert_eq!(s.steady_state["settled"].as_bool(), Some(false));
+}

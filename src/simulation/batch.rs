@@ -77,6 +77,8 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
     let mut first_units = None;
     for m in &args.models {
         let v = dycurv_rail::vehicle::load(m).map_err(|e| CliError::Input(Box::new(e)))?;
+        // the files the model refers to (contact geometry) as well
+        dycurv_rail::vehicle::contact_geometry(&v, m).map_err(|e| CliError::Input(Box::new(e)))?;
         first_units.get_or_insert(v.units);
     }
     for s in &scenarios {
@@ -121,7 +123,22 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
             scope.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::SeqCst);
                 let Some(case) = cases.get(k) else { break };
-                let row = run_case(case, &root, args, units, &command);
+                // a panic in one case (a bug) is that case's error row, not the batch's end
+                let row = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    run_case(case, &root, args, units, &command)
+                }))
+                .unwrap_or_else(|p| {
+                    let what = p
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| p.downcast_ref::<String>().cloned())
+                        .unwrap_or_else(|| "unknown panic".into());
+                    BatchRow {
+                        status: "error".into(),
+                        message: format!("internal error (panic): {what}"),
+                        ..BatchRow::empty(case)
+                    }
+                });
                 let n = done.fetch_add(1, Ordering::SeqCst) + 1;
                 eprintln!(
                     "[{n}/{}] {} on {}: {}{}",
@@ -194,30 +211,22 @@ fn run_case(
     command: &str,
 ) -> BatchRow {
     let folder = format!("cases/{}", case.folder);
-    let mut row = BatchRow {
-        model: case.model.display().to_string(),
-        scenario: case.scenario.display().to_string(),
-        solver: String::new(),
-        status: "error".into(),
-        settled: None,
-        force_steady: None,
-        force_peak: None,
-        t_force_peak: None,
-        l_over_v_peak: None,
-        work_steady: None,
-        work_peak: None,
-        vehicle_work_steady: None,
-        first_flange_contact: None,
-        wall_time_s: None,
-        folder: folder.clone(),
-        message: String::new(),
+    let mut row = BatchRow::empty(case);
+    // the case's folder first: a previous run's results there are cleared, and whatever goes
+    // wrong below leaves it marked INCOMPLETE with the reason
+    let mut rd = match RunDir::create(root.join(&folder), command) {
+        Ok(rd) => rd,
+        Err(e) => {
+            row.status = "error".into();
+            row.message = CliError::from(e).report();
+            return row;
+        }
     };
     let result = (|| -> Result<(), CliError> {
         let scn = scenario::load(&case.scenario)?;
         let solver = choose_solver(&scn, args.solver);
         let data = simulate(&case.model, scn, solver, None, None, None)?;
         row.solver = data.result.solver.to_string();
-        let mut rd = RunDir::create(root.join(&folder), command)?;
         rd.set_metadata("model", case.model.display().to_string());
         rd.set_metadata("scenario", case.scenario.display().to_string());
         rd.set_metadata("units", units.name());
@@ -234,27 +243,55 @@ fn run_case(
         row.vehicle_work_steady = Some(s.contact_work.vehicle.steady_state);
         row.first_flange_contact = s.first_flange_contact("ws1");
         row.wall_time_s = Some(data.result.stats.wall_time.as_secs_f64());
-        match &data.result.error {
-            None => {
-                rd.finish()?;
-                row.status = "ok".into();
-            }
-            Some(e) => {
-                rd.fail(e)?;
-                row.status = "solver failure".into();
-                row.message = format!(
-                    "{} at t = {:.6} s in mode {}: {e}",
-                    data.result.solver, e.t, e.mode
-                );
-            }
+        if let Some(e) = &data.result.error {
+            row.status = "solver failure".into();
+            row.message = format!(
+                "{} at t = {:.6} s in mode {}: {e}",
+                data.result.solver, e.t, e.mode
+            );
         }
         Ok(())
     })();
-    if let Err(e) = result {
+    if let Err(e) = &result {
         row.status = "error".into();
         row.message = e.report();
     }
+    let closed = if row.status == "ok" {
+        rd.finish().map(|_| ())
+    } else {
+        rd.fail(&row.message).map(|_| ())
+    };
+    if let Err(e) = closed {
+        if result.is_ok() && row.status == "ok" {
+            row.status = "error".into();
+            row.message = CliError::from(e).report();
+        }
+    }
     row
+}
+
+impl BatchRow {
+    /// A row for `case` with no results yet (status `ok` until something fails).
+    fn empty(case: &Case) -> BatchRow {
+        BatchRow {
+            model: case.model.display().to_string(),
+            scenario: case.scenario.display().to_string(),
+            solver: String::new(),
+            status: "ok".into(),
+            settled: None,
+            force_steady: None,
+            force_peak: None,
+            t_force_peak: None,
+            l_over_v_peak: None,
+            work_steady: None,
+            work_peak: None,
+            vehicle_work_steady: None,
+            first_flange_contact: None,
+            wall_time_s: None,
+            folder: format!("cases/{}", case.folder),
+            message: String::new(),
+        }
+    }
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {

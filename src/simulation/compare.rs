@@ -19,11 +19,11 @@
 //!   re-evaluation).
 //! - `peak_force_error`: `|P - P_ref| / |P_ref|`, `P` the largest lateral force of the
 //!   flanging (leading outer) wheel on the rail over the output samples.
-//! - `rms_force_error`: the RMS over the method's output samples of `F(t) - F_ref(t)`, the
-//!   reference force history interpolated **linearly** at the method's sample times (both
-//!   are sampled on the scenario's output grid, so the interpolation is exact at grid
-//!   points), divided by `|P_ref|` (relative to the reference's peak, not to the local
-//!   value).
+//! - `rms_force_error`: the RMS over time (trapezoidal in the method's output samples) of
+//!   `F(t) - F_ref(t)`, the reference force history interpolated **linearly** at the method's
+//!   sample times (both are sampled on the scenario's output grid, so the interpolation is
+//!   exact at grid points; each adds finer samples after its own events), divided by `|P_ref|`
+//!   (relative to the reference's peak, not to the local value).
 //! - A run that did not reach the end time has its error cells left empty.
 //!
 //! # Stability of fixed-step RK4
@@ -265,7 +265,9 @@ impl ForceHistory {
 
     /// RMS of the difference to `reference` over this run's samples inside the reference's
     /// interval, relative to the reference's peak (see the module documentation); `None` when
-    /// this run did not complete or no sample can be compared.
+    /// this run did not complete or no sample can be compared. The mean is over time
+    /// (trapezoidal in this run's samples, which are denser after events), so that the finer
+    /// sampling after contact changes does not weigh those moments more.
     pub fn rms_error(&self, reference: &ForceHistory) -> Option<f64> {
         if !self.completed {
             return None;
@@ -274,14 +276,25 @@ impl ForceHistory {
         if r == 0.0 {
             return None;
         }
-        let (mut sum, mut count) = (0.0, 0usize);
-        for (&t, &f) in self.times.iter().zip(&self.force) {
-            if let Some(fr) = reference.at(t) {
-                sum += (f - fr) * (f - fr);
-                count += 1;
-            }
-        }
-        (count > 0).then(|| (sum / count as f64).sqrt() / r.abs())
+        let sq: Vec<(f64, f64)> = self
+            .times
+            .iter()
+            .zip(&self.force)
+            .filter_map(|(&t, &f)| reference.at(t).map(|fr| (t, (f - fr) * (f - fr))))
+            .collect();
+        let span = match (sq.first(), sq.last()) {
+            (Some(a), Some(b)) => b.0 - a.0,
+            _ => return None,
+        };
+        let mean = if sq.len() < 2 || span <= 0.0 {
+            sq.iter().map(|p| p.1).sum::<f64>() / sq.len() as f64
+        } else {
+            sq.windows(2)
+                .map(|w| 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0))
+                .sum::<f64>()
+                / span
+        };
+        Some(mean.sqrt() / r.abs())
     }
 }
 

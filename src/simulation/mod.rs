@@ -65,7 +65,7 @@ pub struct RunData {
 /// force peak comes some 5 ms after the contact, between samples of a 5 ms grid.
 pub const EVENT_WINDOW_DURATION: f64 = 0.02;
 /// Sample spacing (s) in that window: 0.5 ms, which puts a 45 Hz peak within 0.25 % (at most
-/// a quarter interval from a sample).
+/// half an interval, 0.25 ms, from a sample).
 pub const EVENT_WINDOW_INTERVAL: f64 = 0.0005;
 
 fn input_err(e: impl std::error::Error + Send + Sync + 'static) -> CliError {
@@ -158,6 +158,9 @@ pub struct Rk4StepCheck {
     pub limiting_eigenvalue: Option<[f64; 2]>,
     /// The state with the largest share of that eigenvalue's eigenvector.
     pub limiting_state: Option<String>,
+    /// Why the check could not be made (the linearisation failed), if it could not; the run's
+    /// results are kept either way.
+    pub error: Option<String>,
 }
 
 impl Rk4StepCheck {
@@ -166,8 +169,27 @@ impl Rk4StepCheck {
         self.bound_s.is_some_and(|b| self.step_s > b)
     }
 
-    /// A warning for the user when the step exceeds the bound.
+    /// A check that could not be made at time `t`, with the reason.
+    fn failed(t: f64, step_s: f64, reason: String) -> Rk4StepCheck {
+        Rk4StepCheck {
+            t,
+            mode: String::new(),
+            step_s,
+            bound_s: None,
+            limiting_eigenvalue: None,
+            limiting_state: None,
+            error: Some(reason),
+        }
+    }
+
+    /// A warning for the user when the step exceeds the bound, or the check failed.
     pub fn warning(&self) -> Option<String> {
+        if let Some(e) = &self.error {
+            return Some(format!(
+                "the RK4 step check at t = {:.4} s could not be made: {e}",
+                self.t
+            ));
+        }
         if !self.exceeded() {
             return None;
         }
@@ -222,7 +244,21 @@ fn check_rk4_step(
         bound_s: limiting.map(|(b, _)| b),
         limiting_eigenvalue: limiting.map(|(_, m)| [m.re, m.im]),
         limiting_state: limiting.and_then(|(_, m)| m.dominant.first().map(|d| d.0.clone())),
+        error: None,
     })
+}
+
+/// [`check_rk4_step`] that keeps a failure as the check's `error` instead of returning it:
+/// the check is a diagnosis of a run already made, and must not cost its results.
+fn check_rk4_step_or_note(
+    sys: &mut MbsSystem,
+    t: f64,
+    x: &[f64],
+    schedule: &StepSchedule,
+) -> Rk4StepCheck {
+    let step = schedule_step(schedule, sys.model().mode_class());
+    check_rk4_step(sys, t, x, schedule)
+        .unwrap_or_else(|e| Rk4StepCheck::failed(t, step, e.to_string()))
 }
 
 /// A vehicle model placed on a scenario's track, before any solver set-up.
@@ -335,7 +371,8 @@ pub fn prepare(
             duration: EVENT_WINDOW_DURATION,
             interval: EVENT_WINDOW_INTERVAL.min(scn.def.output_interval),
         }),
-        max_order: Some(scn.def.max_order),
+        // the BDF order limit (CVODE BDF and IDA); Adams keeps its own orders up to 12
+        max_order: (solver != SolverChoice::CvodeAdams).then_some(scn.def.max_order),
         max_steps: 20_000_000,
         chatter_window: 0.01,
         chatter_max_events: 12,
@@ -385,10 +422,15 @@ impl PreparedRun {
                 // the run so that the run's model is untouched by the linearisation (its
                 // evaluations do not count as the run's)
                 let before = sys.rhs_evals();
-                sys.model_mut()
-                    .init_modes(0.0, x0)
-                    .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
-                self.rk4_checks = vec![check_rk4_step(sys, 0.0, x0, &schedule)?];
+                let check = match sys.model_mut().init_modes(0.0, x0) {
+                    Ok(()) => check_rk4_step_or_note(sys, 0.0, x0, &schedule),
+                    Err(e) => Rk4StepCheck::failed(
+                        0.0,
+                        schedule_step(&schedule, 0),
+                        format!("initial modes: {e}"),
+                    ),
+                };
+                self.rk4_checks = vec![check];
                 self.check_evals += sys.rhs_evals() - before;
                 result
             }
@@ -512,7 +554,7 @@ impl PreparedRun {
             let first_class = rk4_checks.first().map(|c| c.step_s);
             let step = schedule_step(schedule, model.model().mode_class());
             if first_class != Some(step) {
-                rk4_checks.push(check_rk4_step(&mut model, *t, x, schedule)?);
+                rk4_checks.push(check_rk4_step_or_note(&mut model, *t, x, schedule));
             }
         }
         Ok(RunData {

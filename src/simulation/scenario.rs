@@ -46,7 +46,7 @@ pub struct ScenarioDef {
     /// Relative tolerance of the variable-step solvers.
     #[serde(default = "default_rtol")]
     pub rtol: f64,
-    /// Highest BDF order of CVODE and IDA (1 to 5). The default 2 is the highest A-stable
+    /// Highest BDF order of CVODE (BDF) and IDA (1 to 5); CVODE-Adams is not limited by it. The default 2 is the highest A-stable
     /// order: orders 3 to 5 damp a lightly damped oscillation (the carbody on its secondary
     /// suspension) less than the equations do when the steps grow long, and at amplitudes
     /// below the error tolerances it can ring on instead of decaying.

@@ -297,7 +297,12 @@ pub fn write_outputs(
         });
     let mean = steady_peak(t, &lat, from).steady_state;
     let tolerance = (SETTLED_FORCE_FRACTION * mean.abs()).max(SETTLED_LOAD_FRACTION * wheel_load);
-    let settled = settled_in_curve && !wlat.is_empty() && (mx - mn) <= tolerance;
+    // the window must hold samples to judge by: at least two, spanning half of it or more
+    let tw = &t[from.min(t.len())..];
+    let spanned = tw.len() >= 2
+        && tw.last().unwrap_or(&0.0) - tw.first().unwrap_or(&0.0)
+            >= 0.5 * run.scenario.def.steady_window;
+    let settled = settled_in_curve && spanned && (mx - mn) <= tolerance;
 
     let f = |v: f64, q: Quantity| units.from_si(v, q);
     let sp = |s: SteadyPeak, q: Quantity| SteadyPeak {

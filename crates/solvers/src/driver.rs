@@ -255,6 +255,15 @@ fn validate(
     if let Some(w) = o.event_window {
         pos("Options::event_window.duration", Some(w.duration))?;
         pos("Options::event_window.interval", Some(w.interval))?;
+        if w.duration / w.interval > MAX_WINDOW_SAMPLES {
+            return b(
+                "Options::event_window",
+                format!(
+                    "duration / interval = {} exceeds {MAX_WINDOW_SAMPLES} samples per event",
+                    w.duration / w.interval
+                ),
+            );
+        }
     }
     if let Some(q) = o.max_order {
         let lim = match solver {
@@ -357,11 +366,13 @@ impl Clock {
         t
     }
 
-    /// Add the samples of an event window: `t` itself and every `w.interval` after it up to
+    /// Add the samples of an event window: `t` itself (unless `sampled_at_t`: the instant was
+    /// already sampled, e.g. a stop time on the grid) and every `w.interval` after it up to
     /// `t + w.duration` (not beyond `t_end`), keeping the extra times sorted and unique.
-    fn add_window(&mut self, t: f64, w: EventWindow) {
+    fn add_window(&mut self, t: f64, w: EventWindow, sampled_at_t: bool) {
         let n = (w.duration / w.interval).floor() as u64;
-        let mut times: Vec<f64> = (0..=n)
+        let first = u64::from(sampled_at_t);
+        let mut times: Vec<f64> = (first..=n)
             .map(|k| t + k as f64 * w.interval)
             .filter(|&s| s <= self.t_end)
             .collect();
@@ -396,6 +407,9 @@ impl Clock {
         }
     }
 }
+
+/// Most samples one event window may add ([`Options::event_window`]).
+const MAX_WINDOW_SAMPLES: f64 = 1e6;
 
 /// State of one run (everything the result keeps, plus loop bookkeeping).
 struct Run<'p> {
@@ -792,7 +806,13 @@ impl<'p> Run<'p> {
         }
         if restarted {
             if let Some(w) = self.opts.event_window {
-                self.clock.add_window(t, w);
+                let sampled = self
+                    .result
+                    .trajectory
+                    .times()
+                    .last()
+                    .is_some_and(|&s| close(s, t));
+                self.clock.add_window(t, w, sampled);
             }
             self.refresh_next_stop(eng)?;
         }
