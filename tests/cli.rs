@@ -1,6 +1,6 @@
 //! Runs the `dycurv` binary as a user would: help, version, bad input and its exit codes.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn dycurv(args: &[&str]) -> Output {
@@ -601,14 +601,9 @@ fn superelevation_step_without_a_spiral_is_bad_input() {
     assert!(!out, "an output folder was written");
 }
 
-/// `dycurv batch`: every model on every scenario, two at a time. The table has a row per
-/// case, each case folder holds the `dycurv run` outputs, and a case run in the batch gives
-/// the same summary as the same case run alone (the cases share nothing). A missing input
-/// file is bad input (exit 2) before anything runs or is written.
-#[test]
-fn batch_runs_every_model_on_every_scenario_as_run_does() {
-    let dir = scratch("batch");
-    let models = ["models/conventional-new-aar.ron", "models/fsr1-new-aar.ron"];
+/// `dycurv batch` of `models` on the 5 degree curve into `dir`, two at a time, expecting exit
+/// code `code`; the cases of its `batch.json` (asserted to be two).
+fn batch_of_two_on_5_degrees(dir: &Path, models: [&str; 2], code: i32) -> Vec<serde_json::Value> {
     let out = dycurv(&[
         "batch",
         models[0],
@@ -620,11 +615,23 @@ fn batch_runs_every_model_on_every_scenario_as_run_does() {
         "--out",
         dir.to_str().unwrap(),
     ]);
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_eq!(out.status.code(), Some(code), "{}", text(&out.stderr));
     let table: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("batch.json")).unwrap()).unwrap();
-    let cases = table["cases"].as_array().unwrap();
+    let cases = table["cases"].as_array().unwrap().clone();
     assert_eq!(cases.len(), 2);
+    cases
+}
+
+/// `dycurv batch`: every model on every scenario, two at a time. The table has a row per
+/// case, each case folder holds the `dycurv run` outputs, and a case run in the batch gives
+/// the same summary as the same case run alone (the cases share nothing). A missing input
+/// file is bad input (exit 2) before anything runs or is written.
+#[test]
+fn batch_runs_every_model_on_every_scenario_as_run_does() {
+    let dir = scratch("batch");
+    let models = ["models/conventional-new-aar.ron", "models/fsr1-new-aar.ron"];
+    let cases = batch_of_two_on_5_degrees(&dir, models, 0);
     let csv = std::fs::read_to_string(dir.join("batch.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     assert!(dir.join("batch.md").exists() && dir.join("manifest.json").exists());
@@ -707,20 +714,11 @@ fn batch_keeps_going_past_a_failing_case() {
     let blocked = dir.join("cases/fsr1-new-aar--curve-entry-5deg");
     std::fs::create_dir_all(&blocked).unwrap();
     std::fs::write(blocked.join("notes.txt"), "not dycurv's").unwrap();
-    let out = dycurv(&[
-        "batch",
-        "models/conventional-new-aar.ron",
-        "models/fsr1-new-aar.ron",
-        "--scenarios",
-        "models/scenarios/curve-entry-5deg.ron",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
-    let table: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("batch.json")).unwrap()).unwrap();
-    let cases = table["cases"].as_array().unwrap();
-    assert_eq!(cases.len(), 2);
+    let cases = batch_of_two_on_5_degrees(
+        &dir,
+        ["models/conventional-new-aar.ron", "models/fsr1-new-aar.ron"],
+        3,
+    );
     assert_eq!(cases[0]["status"], "ok");
     assert!(dir
         .join(cases[0]["folder"].as_str().unwrap())
