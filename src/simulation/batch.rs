@@ -8,7 +8,7 @@
 //! case failed.
 
 use super::{choose_solver, scenario, simulate, summary};
-use crate::commands::{BatchArgs, UnitsArg};
+use crate::commands::BatchArgs;
 use crate::error::CliError;
 use crate::output::RunDir;
 use dycurv_multibody::units::UnitSystem;
@@ -84,11 +84,10 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
     for s in &scenarios {
         scenario::load(s)?;
     }
-    let units = match args.units {
-        Some(UnitsArg::Si) => UnitSystem::Si,
-        Some(UnitsArg::Us) => UnitSystem::Us,
-        None => first_units.unwrap_or(UnitSystem::Si),
-    };
+    let units = args
+        .units
+        .map(UnitSystem::from)
+        .unwrap_or_else(|| first_units.unwrap_or(UnitSystem::Si));
     let mut cases = Vec::new();
     for m in &args.models {
         for s in &scenarios {

@@ -1,7 +1,7 @@
 //! `dycurv run`: one transient simulation with its summary, time histories and plots.
 
 use super::{choose_solver, scenario, simulate, summary};
-use crate::commands::{RunArgs, UnitsArg};
+use crate::commands::RunArgs;
 use crate::error::CliError;
 use crate::output::Progress;
 use crate::output::RunDir;
@@ -20,11 +20,7 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
     let scn = scenario::load(&scn_path)?;
     let vehicle =
         dycurv_rail::vehicle::load(&args.model).map_err(|e| CliError::Input(Box::new(e)))?;
-    let units = match args.units {
-        Some(UnitsArg::Si) => UnitSystem::Si,
-        Some(UnitsArg::Us) => UnitSystem::Us,
-        None => vehicle.units,
-    };
+    let units = args.units.map(UnitSystem::from).unwrap_or(vehicle.units);
     let solver = choose_solver(&scn, args.solver);
     let rk4_schedule = args.rk4_schedule()?;
     if rk4_schedule.is_some() && solver != crate::commands::SolverChoice::Rk4 {

@@ -63,7 +63,7 @@
 //! the smallest bound of both kinds along the run next to the observed failing step.
 
 use super::{input_err, scenario, simulate, RunData};
-use crate::commands::{CompareArgs, SolverChoice, UnitsArg};
+use crate::commands::{CompareArgs, SolverChoice};
 use crate::error::CliError;
 use crate::output::{Figure, OutputError, Panel, RunDir};
 use dycurv_multibody::linear::linearise;
@@ -959,11 +959,7 @@ pub fn compare_main(args: &CompareArgs) -> Result<(), CliError> {
         .unwrap_or_else(|| PathBuf::from(super::command::DEFAULT_SCENARIO));
     let scn = scenario::load(&scn_path)?;
     let def = vehicle::load(&args.model).map_err(input_err)?;
-    let units = match args.units {
-        Some(UnitsArg::Si) => UnitSystem::Si,
-        Some(UnitsArg::Us) => UnitSystem::Us,
-        None => def.units,
-    };
+    let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let mut dir = RunDir::create(&args.out, command)?;
     dir.set_metadata("model", args.model.display().to_string());

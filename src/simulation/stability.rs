@@ -36,7 +36,7 @@
 //! a warning is printed when a mode outside that set has the largest real part.
 
 use super::{input_err, ode_tolerances};
-use crate::commands::{CentrePlateLinear, StabilityArgs, UnitsArg};
+use crate::commands::{CentrePlateLinear, StabilityArgs};
 use crate::error::CliError;
 use crate::output::{Column, Figure, Panel, RunDir, TimeHistory};
 use dycurv_multibody::linear::{linearise, Mode};
@@ -412,11 +412,7 @@ fn mode_json(m: &Mode) -> serde_json::Value {
 /// Entry point of `dycurv stability`.
 pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
     let def = vehicle::load(&args.model).map_err(input_err)?;
-    let units = match args.units {
-        Some(UnitsArg::Si) => UnitSystem::Si,
-        Some(UnitsArg::Us) => UnitSystem::Us,
-        None => def.units,
-    };
+    let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
     let mut speeds = Vec::with_capacity(args.speeds.len());
     for m in &args.speeds {
         let v = m.to_si(Quantity::VehicleSpeed, units, "speeds")?;

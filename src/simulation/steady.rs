@@ -25,7 +25,7 @@
 //! attack towards the outer rail.
 
 use super::input_err;
-use crate::commands::{CentrePlateArg, SteadyArgs, UnitsArg};
+use crate::commands::{CentrePlateArg, SteadyArgs};
 use crate::error::CliError;
 use crate::output::{Column, Figure, Panel, RunDir, TimeHistory};
 use dycurv_multibody::equilibrium::{self, Equilibrium, EquilibriumOptions};
@@ -420,11 +420,7 @@ pub fn summary_json(s: &SteadySolution, units: UnitSystem, model: &str) -> serde
 /// Entry point of `dycurv steady`.
 pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
     let def = vehicle::load(&args.model).map_err(input_err)?;
-    let units = match args.units {
-        Some(UnitsArg::Si) => UnitSystem::Si,
-        Some(UnitsArg::Us) => UnitSystem::Us,
-        None => def.units,
-    };
+    let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
     let mut radii = Vec::new();
     for m in &args.radius {
         let r = m.to_si(Quantity::Length, units, "radius")?;
