@@ -150,8 +150,8 @@ pub struct Rk4StepCheck {
     pub t: f64,
     /// Contact mode of the state (the model's mode label).
     pub mode: String,
-    /// The RK4 step used in that mode (s).
-    pub step_s: f64,
+    /// The RK4 step used in that mode (s); `None` when the schedule has none for it.
+    pub step_s: Option<f64>,
     /// Smallest RK4 step bound over the decaying eigenvalues (s); `None` if there is none.
     pub bound_s: Option<f64>,
     /// The eigenvalue giving the bound, `[re, im]` (1/s).
@@ -166,11 +166,11 @@ pub struct Rk4StepCheck {
 impl Rk4StepCheck {
     /// Whether the step exceeds the bound.
     pub fn exceeded(&self) -> bool {
-        self.bound_s.is_some_and(|b| self.step_s > b)
+        matches!((self.step_s, self.bound_s), (Some(h), Some(b)) if h > b)
     }
 
     /// A check that could not be made at time `t`, with the reason.
-    fn failed(t: f64, step_s: f64, reason: String) -> Rk4StepCheck {
+    fn failed(t: f64, step_s: Option<f64>, reason: String) -> Rk4StepCheck {
         Rk4StepCheck {
             t,
             mode: String::new(),
@@ -193,14 +193,17 @@ impl Rk4StepCheck {
         if !self.exceeded() {
             return None;
         }
-        let b = self.bound_s.unwrap_or(f64::NAN);
-        let l = self.limiting_eigenvalue.unwrap_or([f64::NAN; 2]);
+        let (h, b) = (
+            self.step_s.unwrap_or_default(),
+            self.bound_s.unwrap_or_default(),
+        );
+        let l = self.limiting_eigenvalue.unwrap_or_default();
         Some(format!(
             "the RK4 step {:.3} ms in mode {} exceeds the linear stability bound {:.3} ms of the \
              state at t = {:.4} s (eigenvalue {:.4e} {:+.4e}i 1/s, mostly {}); the results are \
              not the model's solution (a friction band chatters, other modes diverge): use \
              --rk4-step below the bound or --solver cvode",
-            1e3 * self.step_s,
+            1e3 * h,
             self.mode,
             1e3 * b,
             self.t,
@@ -208,18 +211,6 @@ impl Rk4StepCheck {
             l[1],
             self.limiting_state.as_deref().unwrap_or("?"),
         ))
-    }
-}
-
-/// The step `schedule` gives mode class `class`.
-fn schedule_step(schedule: &StepSchedule, class: usize) -> f64 {
-    match schedule {
-        StepSchedule::Fixed(h) => *h,
-        StepSchedule::ByModeClass(v) => v
-            .get(class)
-            .or_else(|| v.last())
-            .copied()
-            .unwrap_or(f64::NAN),
     }
 }
 
@@ -240,7 +231,7 @@ fn check_rk4_step(
     Ok(Rk4StepCheck {
         t,
         mode: sys.model().mode_label(),
-        step_s: schedule_step(schedule, sys.model().mode_class()),
+        step_s: schedule.step(sys.model().mode_class()),
         bound_s: limiting.map(|(b, _)| b),
         limiting_eigenvalue: limiting.map(|(_, m)| [m.re, m.im]),
         limiting_state: limiting.and_then(|(_, m)| m.dominant.first().map(|d| d.0.clone())),
@@ -256,7 +247,7 @@ fn check_rk4_step_or_note(
     x: &[f64],
     schedule: &StepSchedule,
 ) -> Rk4StepCheck {
-    let step = schedule_step(schedule, sys.model().mode_class());
+    let step = schedule.step(sys.model().mode_class());
     check_rk4_step(sys, t, x, schedule)
         .unwrap_or_else(|e| Rk4StepCheck::failed(t, step, e.to_string()))
 }
@@ -411,8 +402,9 @@ impl PreparedRun {
         let options = &self.options;
         Ok(match self.solver {
             SolverChoice::Rk4 => {
-                let schedule =
-                    rk4_schedule.unwrap_or(StepSchedule::ByModeClass(vec![7.5e-4, 5e-4]));
+                let schedule = rk4_schedule.unwrap_or(StepSchedule::ByModeClass(
+                    compare::RK4_REPORT_STEPS.to_vec(),
+                ));
                 self.rk4_schedule = Some(schedule.clone());
                 let result = Solver::Rk4 {
                     schedule: schedule.clone(),
@@ -424,11 +416,9 @@ impl PreparedRun {
                 let before = sys.rhs_evals();
                 let check = match sys.model_mut().init_modes(0.0, x0) {
                     Ok(()) => check_rk4_step_or_note(sys, 0.0, x0, &schedule),
-                    Err(e) => Rk4StepCheck::failed(
-                        0.0,
-                        schedule_step(&schedule, 0),
-                        format!("initial modes: {e}"),
-                    ),
+                    Err(e) => {
+                        Rk4StepCheck::failed(0.0, schedule.step(0), format!("initial modes: {e}"))
+                    }
                 };
                 self.rk4_checks = vec![check];
                 self.check_evals += sys.rhs_evals() - before;
@@ -551,9 +541,8 @@ impl PreparedRun {
         }
         // the step of the final mode too, when the run ended in another mode class
         if let (Some(schedule), Some(t), Some(x)) = (&rk4_schedule, times.last(), states.last()) {
-            let first_class = rk4_checks.first().map(|c| c.step_s);
-            let step = schedule_step(schedule, model.model().mode_class());
-            if first_class != Some(step) {
+            let first_step = rk4_checks.first().and_then(|c| c.step_s);
+            if first_step != schedule.step(model.model().mode_class()) {
                 rk4_checks.push(check_rk4_step_or_note(&mut model, *t, x, schedule));
             }
         }

@@ -10,6 +10,17 @@ pub enum StepSchedule {
     ByModeClass(Vec<f64>),
 }
 
+impl StepSchedule {
+    /// The step (s) for a model in mode class `class`; `None` when the table has no entry
+    /// for it (the RK4 engine then stops with [`crate::ErrorKind::StepClass`]).
+    pub fn step(&self, class: usize) -> Option<f64> {
+        match self {
+            StepSchedule::Fixed(h) => Some(*h),
+            StepSchedule::ByModeClass(table) => table.get(class).copied(),
+        }
+    }
+}
+
 /// Finer sampling after an event (see [`Options::event_window`]). Times in seconds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EventWindow {

@@ -188,7 +188,7 @@ impl<'m> Rk4Engine<'m> {
             StepSchedule::ByModeClass(table) => {
                 let model = &*self.model;
                 let class = guarded_plain("mode_class", self.t, || model.mode_class())?;
-                table.get(class).copied().ok_or_else(|| {
+                self.schedule.step(class).ok_or_else(|| {
                     Failure::new(
                         ErrorKind::StepClass {
                             len: table.len(),
