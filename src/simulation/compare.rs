@@ -276,24 +276,17 @@ impl ForceHistory {
         if r == 0.0 {
             return None;
         }
-        let sq: Vec<(f64, f64)> = self
+        let (times, sq): (Vec<f64>, Vec<f64>) = self
             .times
             .iter()
             .zip(&self.force)
             .filter_map(|(&t, &f)| reference.at(t).map(|fr| (t, (f - fr) * (f - fr))))
-            .collect();
-        let span = match (sq.first(), sq.last()) {
-            (Some(a), Some(b)) => b.0 - a.0,
-            _ => return None,
-        };
-        let mean = if sq.len() < 2 || span <= 0.0 {
-            sq.iter().map(|p| p.1).sum::<f64>() / sq.len() as f64
-        } else {
-            sq.windows(2)
-                .map(|w| 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0))
-                .sum::<f64>()
-                / span
-        };
+            .unzip();
+        if sq.is_empty() {
+            return None;
+        }
+        let mean = super::time_mean(&times, &sq)
+            .unwrap_or_else(|| sq.iter().sum::<f64>() / sq.len() as f64);
         Some(mean.sqrt() / r.abs())
     }
 }

@@ -68,6 +68,23 @@ pub const EVENT_WINDOW_DURATION: f64 = 0.02;
 /// half an interval, 0.25 ms, from a sample).
 pub const EVENT_WINDOW_INTERVAL: f64 = 0.0005;
 
+/// The time average of the samples `v` at times `t` (trapezoidal rule; samples may be
+/// unevenly spaced, as they are after events). `None` with fewer than two samples or no time
+/// between the first and the last.
+pub fn time_mean(t: &[f64], v: &[f64]) -> Option<f64> {
+    let n = t.len().min(v.len());
+    let span = t.get(n.checked_sub(1)?)? - t.first()?;
+    if n < 2 || span <= 0.0 {
+        return None;
+    }
+    let area: f64 = t[..n]
+        .windows(2)
+        .zip(v[..n].windows(2))
+        .map(|(tt, vv)| 0.5 * (vv[0] + vv[1]) * (tt[1] - tt[0]))
+        .sum();
+    Some(area / span)
+}
+
 fn input_err(e: impl std::error::Error + Send + Sync + 'static) -> CliError {
     CliError::Input(Box::new(e))
 }

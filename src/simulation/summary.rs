@@ -191,23 +191,10 @@ fn steady_peak(t: &[f64], v: &[f64], from: usize) -> SteadyPeak {
         }
     }
     let from = from.min(v.len());
-    let (w, tw) = (&v[from..], &t[from..t.len().min(v.len())]);
-    // the time average over the window (trapezoidal: the samples are denser after events);
-    // a window of one sample, or none (a run that stopped early), reports the last value
-    let span = match (tw.first(), tw.last()) {
-        (Some(a), Some(b)) => b - a,
-        _ => 0.0,
-    };
-    let ss = if w.len() < 2 || span <= 0.0 {
-        v.last().copied().unwrap_or(0.0)
-    } else {
-        let area: f64 = tw
-            .windows(2)
-            .zip(w.windows(2))
-            .map(|(tt, vv)| 0.5 * (vv[0] + vv[1]) * (tt[1] - tt[0]))
-            .sum();
-        area / span
-    };
+    // the time average over the window (the samples are denser after events); a window of
+    // one sample, or none (a run that stopped early), reports the last value
+    let ss = super::time_mean(&t[from.min(t.len())..], &v[from..])
+        .unwrap_or_else(|| v.last().copied().unwrap_or(0.0));
     SteadyPeak {
         steady_state: ss,
         peak,
