@@ -56,7 +56,7 @@ pub struct BatchRow {
 
 struct Case {
     model: PathBuf,
-    scenario: PathBuf,
+    scenario: scenario::Scenario,
     folder: String,
 }
 
@@ -81,9 +81,10 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
         dycurv_rail::vehicle::contact_geometry(&v, m).map_err(|e| CliError::Input(Box::new(e)))?;
         first_units.get_or_insert(v.units);
     }
-    for s in &scenarios {
-        scenario::load(s)?;
-    }
+    let scenarios: Vec<scenario::Scenario> = scenarios
+        .iter()
+        .map(|s| scenario::load(s))
+        .collect::<Result<_, _>>()?;
     let units = args
         .units
         .map(UnitSystem::from)
@@ -91,7 +92,7 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
     let mut cases = Vec::new();
     for m in &args.models {
         for s in &scenarios {
-            let base = format!("{}--{}", stem(m), stem(s));
+            let base = format!("{}--{}", stem(m), stem(&s.path));
             let mut folder = base.clone();
             let mut k = 2;
             while cases.iter().any(|c: &Case| c.folder == folder) {
@@ -143,7 +144,7 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
                     "[{n}/{}] {} on {}: {}{}",
                     cases.len(),
                     case.model.display(),
-                    case.scenario.display(),
+                    case.scenario.path.display(),
                     row.status,
                     row.wall_time_s
                         .map(|w| format!(" ({:.0} ms)", 1e3 * w))
@@ -222,12 +223,12 @@ fn run_case(
         }
     };
     let result = (|| -> Result<(), CliError> {
-        let scn = scenario::load(&case.scenario)?;
+        let scn = case.scenario.clone();
         let solver = choose_solver(&scn, args.solver);
         let data = simulate(&case.model, scn, solver, None, None, None)?;
         row.solver = data.result.solver.to_string();
         rd.set_metadata("model", case.model.display().to_string());
-        rd.set_metadata("scenario", case.scenario.display().to_string());
+        rd.set_metadata("scenario", case.scenario.path.display().to_string());
         rd.set_metadata("units", units.name());
         rd.set_metadata("solver", data.result.solver);
         let s = summary::write_outputs(&data, units, &mut rd, &case.model.display().to_string())?;
@@ -274,7 +275,7 @@ impl BatchRow {
     fn empty(case: &Case) -> BatchRow {
         BatchRow {
             model: case.model.display().to_string(),
-            scenario: case.scenario.display().to_string(),
+            scenario: case.scenario.path.display().to_string(),
             solver: String::new(),
             status: "ok".into(),
             settled: None,
