@@ -740,3 +740,89 @@ fn batch_keeps_going_past_a_failing_case() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A case that fails in the solver (here: the 20 degree curve at 95 ft/s instead of its
+/// balance speed of 30 ft/s, an unbalance of about 0.87 g, where the leading wheelset's inner
+/// wheel lifts off its rail, which the continuous-contact model cannot follow) keeps its
+/// results up to the failure in a folder marked `INCOMPLETE`, with the failure (wheelset,
+/// wheel, time) in its `summary.json`; the lift-off is located where the wheel's normal force
+/// is zero. In a batch the case gets an error row while the other case runs to the end, and
+/// the batch exits 3.
+#[test]
+fn a_wheel_lifting_off_fails_the_run_and_keeps_its_results() {
+    let dir = scratch("lift-off");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string("models/scenarios/curve-entry-20deg.ron").unwrap();
+    let fast = base.replace("speed: 30.0,", "speed: 95.0,");
+    assert_ne!(fast, base);
+    let scn = dir.join("overturning.ron");
+    std::fs::write(&scn, fast).unwrap();
+    let out = dir.join("out");
+    let o = dycurv(&[
+        "batch",
+        "models/conventional-new-aar.ron",
+        "--scenarios",
+        &format!("models/scenarios/curve-entry-5deg.ron,{}", scn.display()),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    let table: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("batch.json")).unwrap()).unwrap();
+    let cases = table["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    assert_eq!(cases[0]["status"], "ok");
+    assert_eq!(cases[1]["status"], "solver failure", "{}", cases[1]);
+    let msg = cases[1]["message"].as_str().unwrap();
+    assert!(msg.contains("unloads completely"), "{msg}");
+    let folder = out.join(cases[1]["folder"].as_str().unwrap());
+    assert!(folder.join("INCOMPLETE").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["solver"]["completed"], false);
+    let err = summary["solver"]["error"].as_str().unwrap();
+    assert!(err.contains("unloads completely"), "{err}");
+    let t_fail = summary["solver"]["t_final"].as_f64().unwrap();
+    assert!(t_fail > 0.0 && t_fail < 14.0, "{t_fail}");
+    // the history stops at the failure, where the lifting wheel's normal force is zero
+    let hist = std::fs::read_to_string(folder.join("history.csv")).unwrap();
+    let mut lines = hist.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let last = rows.last().unwrap();
+    assert!((last[0] - t_fail).abs() < 1e-9, "{} vs {t_fail}", last[0]);
+    let wheel = if err.contains("the right wheel") {
+        "right"
+    } else {
+        "left"
+    };
+    let ws = err
+        .split(".contact")
+        .next()
+        .unwrap()
+        .rsplit(' ')
+        .next()
+        .unwrap();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h.starts_with(name))
+            .unwrap_or_else(|| panic!("no column {name}"))
+    };
+    let n = last[col(&format!("{ws}.contact.{wheel}.normal_tread"))]
+        + last[col(&format!("{ws}.contact.{wheel}.normal_flange"))];
+    let static_load = rows[0][col(&format!("{ws}.contact.{wheel}.vertical_force"))];
+    assert!(static_load > 5000.0, "{static_load} lb");
+    assert!(
+        n.abs() < 1e-3 * static_load,
+        "{ws} {wheel}: normal force {n} lb at the lift-off (static {static_load} lb)"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -471,3 +471,150 @@ fn steady_cli_writes_sweep_and_summary() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--radius"));
 }
+
+/// Speed at which the in-plane unbalance ratio on a curve of `radius` banked by `bank` is `u`:
+/// `u = (c cos(phi) - g sin(phi)) / (c sin(phi) + g cos(phi))`, `c = V^2 / R`.
+fn speed_for_unbalance(u: f64, radius: f64, bank: f64) -> f64 {
+    let g = 9.80665;
+    let (s, c) = bank.sin_cos();
+    (radius * g * (u * c + s) / (c - u * s)).sqrt()
+}
+
+/// Wheel lift. A rigid vehicle overturns when the resultant of its weight and of the
+/// centrifugal force, in the track plane, passes through the outer rail's contact: its inner
+/// wheels unload when the in-plane unbalance ratio `u` reaches `a / h_G` (`a` the lateral
+/// distance from the vehicle's centre of mass to the outer contact, `h_G` its height above
+/// the rail heads). The suspension lets the carbody sway and roll outward on its springs, and
+/// the wheelsets run outward by their flange clearance, so the real car unloads its inner
+/// wheels earlier: `a / h_G`, with `a` the outermost contact position and the centre of mass
+/// on the track centre, bounds the limit from above. With the conventional car's heights
+/// (wheelsets at `r0`, truck frames `h_tp` above them, carbody `h_tp + h_ts + h_cs`; weights
+/// of Table 2.1) `h_G = 4.81 ft`; its tread contact lies at most 29.9 in from the track
+/// centre, so `u < 0.518`. At half that bound every wheel stays loaded; 15 % above it the
+/// steady solution must end at a wheel's lift-off, reported as a failure (continuous contact
+/// is the model's assumption), not as an equilibrium with a pulling wheel.
+#[test]
+fn inner_wheel_lift_ends_the_steady_solution_beyond_the_overturning_limit() {
+    let ft = 0.3048;
+    let (r0, h_tp, h_ts, h_cs): (f64, f64, f64, f64) = (14.0 / 12.0, 0.52, 1.48, 2.90);
+    let (w_ws, w_t, w_c): (f64, f64, f64) = (4054.0, 4697.0, 70190.0);
+    let h_g = (4.0 * w_ws * r0 + 2.0 * w_t * (r0 + h_tp) + w_c * (r0 + h_tp + h_ts + h_cs))
+        / (4.0 * w_ws + 2.0 * w_t + w_c);
+    let bound = (29.9 / 12.0) / h_g;
+    assert!((bound - 0.518).abs() < 0.002, "bound {bound}");
+    let radius = radius_from_degree_chord(20.0).unwrap();
+    let bank = (0.5_f64 / 4.64).asin();
+    let model = "models/conventional-new-aar.ron";
+    let case = |u: f64| SteadyCase {
+        radius,
+        hand: Hand::Right,
+        speed: speed_for_unbalance(u, radius, bank),
+        superelevation: bank,
+        bank_axis: BankAxis::CentreLine,
+        centre_plate: CentrePlateArg::Zero,
+    };
+    // loaded: every wheel's vertical force positive
+    let s = solve_case(Path::new(model), &case(0.5 * bound)).unwrap_or_else(|e| panic!("{e}"));
+    for (name, v) in s.channel_names.iter().zip(&s.channels) {
+        if name.ends_with(".vertical_force") {
+            assert!(*v > 0.0, "{name} = {v} N at u = {}", 0.5 * bound);
+        }
+    }
+    let over = case(1.15 * bound);
+    match solve_case(Path::new(model), &over) {
+        Ok(s) => panic!(
+            "an equilibrium at u = {:.3} ({:.1} ft/s): vertical forces {:?}",
+            1.15 * bound,
+            over.speed / ft,
+            s.channel_names
+                .iter()
+                .zip(&s.channels)
+                .filter(|(n, _)| n.ends_with(".vertical_force"))
+                .collect::<Vec<_>>()
+        ),
+        Err(e) => {
+            let m = e.to_string();
+            assert!(m.contains("unloads completely"), "{m}");
+            assert_eq!(e.exit_code(), 3, "{m}");
+        }
+    }
+}
+
+/// `--cant-deficiency` in place of `--speed`: each case runs at the speed that gives the
+/// cant deficiency of eq. 2-2 on its curve, `V = sqrt(g R (phi_d + phi_se))`. Zero is the
+/// balance speed, where `V^2 / (g R) = phi_se`; it gives the same equilibrium as that speed
+/// given directly. A cant excess beyond the superelevation has no speed: bad input.
+#[test]
+fn cant_deficiency_sweep_runs_each_curve_at_its_own_speed() {
+    let exe = env!("CARGO_BIN_EXE_dycurv");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("steady-cd");
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = |extra: &[&str], out: &Path| {
+        Command::new(exe)
+            .args([
+                "steady",
+                "models/fsr1-new-aar.ron",
+                "--superelevation",
+                "6.19",
+            ])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let o = run(
+        &["--degree", "5,10", "--cant-deficiency", "0,3"],
+        &dir.join("cd"),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("cd/summary.json")).unwrap())
+            .unwrap();
+    let cases = doc["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 4);
+    let g = 9.80665;
+    let bank = 6.19_f64.to_radians();
+    for (c, (deg, cd)) in cases
+        .iter()
+        .zip([(5.0, 0.0), (5.0, 3.0), (10.0, 0.0), (10.0, 3.0)])
+    {
+        let r = radius_from_degree_chord(deg).unwrap();
+        let v = (g * r * (bank + f64::to_radians(cd))).sqrt();
+        let got = c["case"]["speed"].as_f64().unwrap() * 0.44704; // mph (US model)
+        assert!(
+            (got - v).abs() < 1e-6 * v,
+            "{deg} deg, {cd} deg: {got} vs {v} m/s"
+        );
+        let cd_got = c["case"]["cant_deficiency_deg"].as_f64().unwrap();
+        assert!((cd_got - cd).abs() < 1e-9, "{cd_got} vs {cd}");
+    }
+    // the balance case equals the same speed given directly
+    let v10 = (g * radius_from_degree_chord(10.0).unwrap() * bank).sqrt();
+    let o = run(
+        &["--degree", "10", "--speed", &format!("{:.12}m/s", v10)],
+        &dir.join("v"),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let direct: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("v/summary.json")).unwrap())
+            .unwrap();
+    let f = |c: &serde_json::Value| {
+        c["flanging_wheel"]["lateral_force"]["steady_state"]
+            .as_f64()
+            .unwrap()
+    };
+    // a sweep of one case writes that case's summary itself
+    let (a, b) = (f(&cases[2]), f(&direct));
+    assert!((a - b).abs() < 1e-6 * b, "{a} vs {b} lb");
+    // more unbalance, more flanging force, on both curves
+    assert!(f(&cases[1]) > f(&cases[0]) && f(&cases[3]) > f(&cases[2]));
+    let o = run(
+        &["--degree", "10", "--cant-deficiency", "-7"],
+        &dir.join("bad"),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--cant-deficiency -7"));
+    assert!(!dir.join("bad").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

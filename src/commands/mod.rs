@@ -315,6 +315,7 @@ impl CentrePlateLinear {
 /// solved (a sweep).
 #[derive(Debug, Clone, Args)]
 #[command(group(clap::ArgGroup::new("curvature").required(true).args(["radius", "degree"])))]
+#[command(group(clap::ArgGroup::new("running").required(true).args(["speed", "cant_deficiency"])))]
 pub struct SteadyArgs {
     /// Vehicle model file (RON).
     pub model: PathBuf,
@@ -327,8 +328,14 @@ pub struct SteadyArgs {
     pub degree: Vec<Measure>,
     /// Vehicle speeds, comma-separated; km/h (`--units si`) or mph (`--units us`) unless
     /// suffixed, e.g. `45ft/s`.
-    #[arg(long, value_delimiter = ',', num_args = 1.., required = true, value_name = "V")]
+    #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "V")]
     pub speed: Vec<Measure>,
+    /// Instead of speeds: cant deficiencies `phi_d = V^2 / (g R) - phi_se` (report eq. 2-2),
+    /// comma-separated, degrees unless suffixed; each case runs at the speed that gives it on
+    /// its curve and superelevation (0 = balance speed; negative = cant excess, down to
+    /// minus the superelevation, i.e. standing).
+    #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "PHI_D", allow_negative_numbers = true)]
+    pub cant_deficiency: Vec<Measure>,
     /// Superelevation (bank) angles, comma-separated; degrees unless suffixed.
     #[arg(long, value_delimiter = ',', num_args = 1.., required = true, value_name = "E")]
     pub superelevation: Vec<Measure>,

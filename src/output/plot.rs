@@ -262,8 +262,11 @@ pub struct Figure {
 
 /// Height of the figure title band, in pixels.
 const TITLE_HEIGHT: u32 = 44;
-/// Width of the legend column at the right of each panel, in pixels.
+/// Smallest width of the legend column at the right of each panel, in pixels; it widens to
+/// the longest series name of the figure (up to two fifths of the image).
 const LEGEND_WIDTH: u32 = 190;
+/// Legend pixels per character of a series name (14 px sans-serif, generous).
+const LEGEND_CHAR_WIDTH: u32 = 8;
 
 impl Figure {
     /// An empty figure, 1100 px wide with 330 px per panel and a shared x axis.
@@ -537,6 +540,16 @@ impl Figure {
             None
         };
         let areas = body.split_evenly((self.panels.len(), 1));
+        // one legend width for all panels, so that their x axes line up
+        let longest = self
+            .panels
+            .iter()
+            .flat_map(|p| p.series.iter().map(|s| s.name.chars().count()))
+            .max()
+            .unwrap_or(0) as u32;
+        let legend_width = (48 + LEGEND_CHAR_WIDTH * longest)
+            .min(self.width * 2 / 5)
+            .max(LEGEND_WIDTH);
         for (panel, area) in self.panels.iter().zip(areas) {
             let x = shared
                 .or_else(|| self.data_x_range(panel))
@@ -547,7 +560,7 @@ impl Figure {
             } else {
                 0.0
             };
-            self.draw_panel(panel, &area, widen(x, margin))?;
+            self.draw_panel(panel, &area, widen(x, margin), legend_width)?;
         }
         Ok(())
     }
@@ -557,10 +570,11 @@ impl Figure {
         p: &Panel,
         area: &DrawingArea<DB, Shift>,
         (x0, x1): (f64, f64),
+        legend_width: u32,
     ) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         let (w, _) = area.dim_in_pixel();
-        let (plot_area, legend_area) = area.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
+        let (plot_area, legend_area) = area.split_horizontally(w.saturating_sub(legend_width));
 
         // y range: fixed, or the data of the points inside the x range, with a 5 % margin.
         let (y0, y1) = match p.y_range {

@@ -417,6 +417,15 @@ pub fn summary_json(s: &SteadySolution, units: UnitSystem, model: &str) -> serde
     })
 }
 
+/// How a line of a steady sweep runs.
+#[derive(Debug, Clone, Copy)]
+enum Running {
+    /// At this speed (m/s) on every curve.
+    Speed(f64),
+    /// At this cant deficiency (rad) on every curve.
+    CantDeficiency(f64),
+}
+
 /// Entry point of `dycurv steady`.
 pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
     let def = vehicle::load(&args.model).map_err(input_err)?;
@@ -439,30 +448,61 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::Usage(format!("--degree {m}: {e}")))?;
         radii.push(r);
     }
-    let mut speeds = Vec::new();
+    // how each line of the sweep runs: at a speed, or at a cant deficiency (the speed then
+    // follows from each case's radius and superelevation)
+    let mut running = Vec::new();
     for m in &args.speed {
         let v = m.to_si(Quantity::VehicleSpeed, units, "speed")?;
         if v <= 0.0 {
             return Err(CliError::Usage(format!("--speed {m}: must be positive")));
         }
-        speeds.push(v);
+        running.push(Running::Speed(v));
+    }
+    for m in &args.cant_deficiency {
+        let d = m.to_si(Quantity::AngleDeg, units, "cant-deficiency")?;
+        running.push(Running::CantDeficiency(d));
     }
     let mut banks = Vec::new();
     for m in &args.superelevation {
         banks.push(m.to_si(Quantity::AngleDeg, units, "superelevation")?);
     }
+    let g = match def.gravity {
+        Some(v) => def
+            .units
+            .to_si(v, Quantity::Acceleration)
+            .map_err(|e| CliError::Usage(format!("{}: gravity: {e}", args.model.display())))?,
+        None => dycurv_multibody::STANDARD_GRAVITY,
+    };
     let mut cases = Vec::new();
+    // (running, superelevation) line of each case, for the plot
+    let mut lines = Vec::new();
     for &r in &radii {
-        for &v in &speeds {
-            for &e in &banks {
+        for (k, run) in running.iter().enumerate() {
+            for (j, &e) in banks.iter().enumerate() {
+                let speed = match *run {
+                    Running::Speed(v) => v,
+                    Running::CantDeficiency(d) => {
+                        let c = g * r * (d + e);
+                        if c <= 0.0 {
+                            return Err(CliError::Usage(format!(
+                                "--cant-deficiency {}: with superelevation {:.3} deg no \
+                                 speed gives it (phi_d = V^2/(g R) - phi_se >= -phi_se)",
+                                args.cant_deficiency[k - args.speed.len()],
+                                e.to_degrees()
+                            )));
+                        }
+                        c.sqrt()
+                    }
+                };
                 cases.push(SteadyCase {
                     radius: r,
                     hand: Hand::Right,
-                    speed: v,
+                    speed,
                     superelevation: e,
                     bank_axis: BankAxis::CentreLine,
                     centre_plate: args.centre_plate,
                 });
+                lines.push((k, j));
             }
         }
     }
@@ -655,13 +695,13 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
         "degree of curve [deg]",
         format!("work [{}]", wu.label),
     );
-    for &v in &speeds {
-        for &e in &banks {
+    for (k, run) in running.iter().enumerate() {
+        for (j, &e) in banks.iter().enumerate() {
             let mut fp = Vec::new();
             let mut wp = Vec::new();
             let mut wl = Vec::new();
-            for (r, c) in results.iter().zip(&cases) {
-                if c.speed != v || c.superelevation != e {
+            for ((r, c), &line) in results.iter().zip(&cases).zip(&lines) {
+                if line != (k, j) {
                     continue;
                 }
                 if let Ok(s) = r {
@@ -677,12 +717,19 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
             fp.sort_by(|a, b| a.0.total_cmp(&b.0));
             wp.sort_by(|a, b| a.0.total_cmp(&b.0));
             wl.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let label = format!(
-                "{:.1} {} {:.2} deg",
-                units.from_si(v, Quantity::VehicleSpeed),
-                vu.label,
-                e.to_degrees()
-            );
+            let label = match *run {
+                Running::Speed(v) => format!(
+                    "{:.1} {} {:.2} deg",
+                    units.from_si(v, Quantity::VehicleSpeed),
+                    vu.label,
+                    e.to_degrees()
+                ),
+                Running::CantDeficiency(d) => format!(
+                    "cant deficiency {:.2} deg, {:.2} deg",
+                    d.to_degrees(),
+                    e.to_degrees()
+                ),
+            };
             if !fp.is_empty() {
                 fpanel = fpanel.series(label.clone(), fp);
                 wpanel = wpanel
@@ -708,11 +755,14 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
     let p = dir.finish()?;
     println!("\nresults in {}", p.display());
     if let Some(first) = failed.first() {
-        return Err(CliError::Internal(format!(
-            "{} of {} steady-state cases failed; first: {first}",
-            failed.len(),
-            results.len()
-        )));
+        return Err(CliError::Solver {
+            context: format!(
+                "{} of {} steady-state cases failed (their rows say why); first",
+                failed.len(),
+                results.len()
+            ),
+            source: first.clone().into(),
+        });
     }
     Ok(())
 }

@@ -272,11 +272,12 @@ pub fn write_outputs(
     let wlat = &lat[from.min(lat.len())..];
     let vl1 = ch(run, "ws1.contact.left.vertical_force")?;
     let vr1 = ch(run, "ws1.contact.right.vertical_force")?;
-    let wheel_load = run.channels[from.min(run.channels.len())..]
-        .iter()
-        .map(|x| 0.5 * (x[vl1] + x[vr1]))
-        .sum::<f64>()
-        / wlat.len().max(1) as f64;
+    // a time mean, like the steady values: the dense rows after a mode change must not weigh
+    let load = series(run, |c, _| 0.5 * (c[vl1] + c[vr1]));
+    let lo = from.min(load.len());
+    let wheel_load = super::time_mean(&t[lo..], &load[lo..])
+        .or_else(|| load.last().copied())
+        .unwrap_or(0.0);
     let (mn, mx) = wlat
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {

@@ -198,6 +198,9 @@ enum Guard {
     FlangeLoad(Side),
     TreadLoad(Side),
     ClearanceFromFlange(Side),
+    /// The wheel's only contact patch unloads (single-point tread or flange-only contact):
+    /// lift-off, which ends the run (continuous contact is a modelling assumption).
+    Lift(Side),
 }
 
 /// The wheel/rail contact element of one wheelset.
@@ -310,6 +313,12 @@ impl WheelRailContact {
         let mut g = [Guard::Clearance(Side::Left); 4];
         let mut n = 0;
         for (side, m) in [(Side::Left, ml), (Side::Right, mr)] {
+            // in two-point contact each patch has its own guard; a wheel lifts off only
+            // from a single patch
+            if m != WheelMode::TwoPoint {
+                g[n] = Guard::Lift(side);
+                n += 1;
+            }
             if self.p.geometry.flange_clearance(side).is_none() {
                 continue;
             }
@@ -1039,6 +1048,10 @@ impl ConstraintElement for WheelRailContact {
                     Guard::TreadLoad(s) => {
                         n[if s == Side::Left { LT } else { RT }] / self.p.load_scale
                     }
+                    Guard::Lift(s) => {
+                        let (t, f) = if s == Side::Left { (LT, LF) } else { (RT, RF) };
+                        (n[t] + n[f]) / self.p.load_scale
+                    }
                 };
             }
         }
@@ -1114,6 +1127,7 @@ impl ConstraintElement for WheelRailContact {
                     Guard::ClearanceFromFlange(s) => {
                         format!("{} wheel returns to flange clearance", s.name())
                     }
+                    Guard::Lift(s) => format!("{} wheel unloads completely (lift-off)", s.name()),
                 };
                 ElementSwitch {
                     name,
@@ -1183,6 +1197,16 @@ impl ConstraintElement for WheelRailContact {
                     } else {
                         mr = WheelMode::Flange
                     }
+                }
+                Guard::Lift(s) => {
+                    return Err(EvalError::Fatal(format!(
+                        "{}: the {} wheel unloads completely (its normal force reaches zero: \
+                         wheel lift, the onset of overturning or derailment); continuous \
+                         wheel/rail contact is an assumption of this model, which cannot follow \
+                         a wheel off its rail",
+                        self.name,
+                        s.name(),
+                    )));
                 }
             }
         }

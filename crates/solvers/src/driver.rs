@@ -763,7 +763,19 @@ impl<'p> Run<'p> {
             }
             let mode_before = mode_label(eng);
             let state_before = eng.y().to_vec();
-            let tr = eng.transition(&fired)?;
+            let tr = match eng.transition(&fired) {
+                Ok(tr) => tr,
+                Err(e) => {
+                    // keep the offending state: the results end with the instant whose
+                    // transition failed (the state as the guards found it)
+                    let recorded = self.result.trajectory.times().last() == Some(&t);
+                    if !recorded {
+                        let yp = eng.yp().map(<[f64]>::to_vec);
+                        self.result.trajectory.push(t, &state_before, yp.as_deref());
+                    }
+                    return Err(e);
+                }
+            };
             let mode_after = mode_label(eng);
             self.result.events.push(EventRecord {
                 t,
