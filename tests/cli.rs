@@ -405,10 +405,42 @@ fn run_writes_every_history_column_with_its_unit() {
         .iter()
         .position(|h| *h == "truck1.centre_plate.friction [ft*lb]")
         .expect("front centre-plate torque in ft*lb");
-    let peak = lines
-        .map(|l| l.split(',').nth(col).unwrap().parse::<f64>().unwrap().abs())
-        .fold(0.0, f64::max);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    let peak = rows.iter().map(|r| r[col].abs()).fold(0.0, f64::max);
     assert!(peak <= 7500.0 * (1.0 + 1e-9), "torque {peak} ft-lb");
+    // each truck's contact work is the sum over its wheels, the vehicle's over all of them
+    let at = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == format!("{name} [ft*lb/ft]"))
+            .unwrap_or_else(|| panic!("no column {name}"))
+    };
+    let wheels = |wss: &[u32]| -> Vec<usize> {
+        wss.iter()
+            .flat_map(|w| ["left", "right"].map(|s| at(&format!("ws{w}.contact.{s}.work"))))
+            .collect()
+    };
+    for (name, wss) in [
+        ("truck1.work", vec![1, 2]),
+        ("truck2.work", vec![3, 4]),
+        ("vehicle.work", vec![1, 2, 3, 4]),
+    ] {
+        let (c, ws) = (at(name), wheels(&wss));
+        for r in &rows {
+            let sum: f64 = ws.iter().map(|&i| r[i]).sum();
+            assert!(
+                (r[c] - sum).abs() <= 1e-6 * (1.0 + sum.abs()),
+                "{name}: {} vs {sum}",
+                r[c]
+            );
+        }
+    }
+    assert!(
+        rows.last().unwrap()[at("truck1.work")] > 10.0,
+        "the front truck flanges by 1.5 s"
+    );
     assert!(
         peak > 0.9 * 7500.0,
         "front truck should break away by 1.5 s: {peak}"

@@ -477,16 +477,46 @@ pub fn write_outputs(
             None => Column::new(n.clone(), ""),
         });
     }
+    // contact work per truck (its wheels' sum) and of the vehicle (all wheels)
+    let wq = Quantity::WorkPerDistance;
+    let mut work_groups: Vec<Vec<usize>> = vec![Vec::new(); run.vehicle.trucks.len() + 1];
+    for (k, w) in ws_names.iter().enumerate() {
+        for side in ["left", "right"] {
+            let c = work_of(w, side)?;
+            if let Some(g) = work_groups.get_mut(run.parts.truck_of_wheelset[k]) {
+                g.push(c);
+            }
+            work_groups[run.vehicle.trucks.len()].push(c);
+        }
+    }
+    for tr in &run.vehicle.trucks {
+        cols.push(Column::scaled(
+            format!("{}.work", tr.name),
+            units.label(wq),
+            units.factor_to_si(wq),
+        ));
+    }
+    cols.push(Column::scaled(
+        "vehicle.work",
+        units.label(wq),
+        units.factor_to_si(wq),
+    ));
     let mut hist = TimeHistory::new(cols).map_err(CliError::Output)?;
     for (i, &ti) in t.iter().enumerate() {
         let mut row = vec![ti, run.lead_s(ti)];
         row.extend_from_slice(&run.states[i]);
         row.extend_from_slice(&run.channels[i]);
+        row.extend(
+            work_groups
+                .iter()
+                .map(|g| g.iter().map(|&c| run.channels[i][c]).sum::<f64>()),
+        );
         hist.push_row(&row).map_err(CliError::Output)?;
     }
     dir.write_csv(
         "history.csv",
-        "time histories: every state and every wheel's forces, mode and contact work",
+        "time histories: every state, every wheel's forces, mode and contact work, and the \
+         contact work of each truck and of the vehicle",
         &hist,
     )?;
     dir.write_json("summary.json", "curving summary", &summary)?;
