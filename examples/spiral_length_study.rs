@@ -14,7 +14,7 @@ use dycurv::commands::SolverChoice;
 use dycurv::output::{Figure, Panel};
 use dycurv::simulation::summary::write_run_folder;
 use dycurv::simulation::{scenario, simulate};
-use dycurv_multibody::units::UnitSystem;
+use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_rail::track::Section;
 use std::path::{Path, PathBuf};
 
@@ -28,8 +28,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = "models/conventional-new-aar.ron";
     let base_path = Path::new("models/scenarios/curve-entry-10deg.ron");
     let base = scenario::load(base_path)?.def;
-    // vehicle length from the leading to the rear wheelset (ft), for the durations
-    let (truck_centres, wheelbase) = (47.5, 7.5);
+    // vehicle length from the leading to the rear wheelset, in the scenario's units, for the
+    // durations: truck-centre spacing plus one wheelbase, from the vehicle file
+    let veh = dycurv_rail::vehicle::load(Path::new(model))?;
+    let stations = veh.trucks.iter().map(|t| t.station);
+    let spread =
+        stations.clone().fold(f64::NEG_INFINITY, f64::max) - stations.fold(f64::INFINITY, f64::min);
+    let span_si = veh
+        .units
+        .to_si(spread + 2.0 * veh.truck.half_wheelbase, Quantity::Length)?;
+    let span = base.units.from_si(span_si, Quantity::Length);
     println!(
         "| spiral length (ft) | force steady (lb) | force peak (lb) | t_peak (s) | peak at (ft from spiral start) | work steady (ft-lb/ft) | work peak (ft-lb/ft) | ws1 meets the flange (s) |"
     );
@@ -42,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 *l = length;
             }
         }
-        def.duration = ((length + truck_centres + wheelbase) / def.speed + 4.0).max(base.duration);
+        def.duration = ((length + span) / def.speed + 4.0).max(base.duration);
         let scn = scenario::from_def(def, base_path)?;
         let data = simulate(Path::new(model), scn, SolverChoice::Cvode, None, None, None)?;
         let dir = std::env::temp_dir().join(format!("dycurv-spiral-{length}"));

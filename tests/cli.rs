@@ -617,6 +617,21 @@ fn scenario_with_bad_bdf_order_names_the_field() {
     }
 }
 
+/// A steady window longer than the run (whose steady values are the means over its last
+/// `steady_window` seconds) is bad input naming the field, before anything is written.
+#[test]
+fn steady_window_longer_than_the_run_is_bad_input() {
+    let (code, err, out) = run_edited_scenario("long-window", "window.ron", |base| {
+        base.replace("steady_window: 1.0,", "steady_window: 20.0,")
+    });
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("window.ron") && err.contains("steady_window"),
+        "{err}"
+    );
+    assert!(!out, "an output folder was written");
+}
+
 /// A curve entered without a spiral may not step in superelevation (a step in the rails; the
 /// report's Figure 3.20 "no spiral entry" cannot be built on real track geometry): bad input,
 /// exit 2, naming the scenario file and the sections, before any output folder is made.

@@ -246,6 +246,18 @@ pub fn from_def(def: ScenarioDef, path: &Path) -> Result<Scenario, CliError> {
             });
         }
     }
+    if def.steady_window > def.duration {
+        return Err(CliError::Model {
+            path: Some(path.to_path_buf()),
+            line: None,
+            field: "steady_window".into(),
+            message: format!(
+                "{} s is longer than the run (duration {} s): the steady values are the means \
+                 over the last steady_window seconds, in the constant-radius curve",
+                def.steady_window, def.duration
+            ),
+        });
+    }
     if !(1..=5).contains(&def.max_order) {
         return Err(CliError::Model {
             path: Some(path.to_path_buf()),
