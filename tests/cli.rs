@@ -534,7 +534,8 @@ fn rk4_step_below_the_friction_band_bound_settles_like_cvode() {
 /// `I_FZ` = 1251 slug-ft^2, `k_o` = 1e7 ft-lb-s/rad: 0.348 ms). The report's 0.75 / 0.5 ms
 /// steps exceed it, and the run says so on stderr and in `summary.json`; at 0.3 ms there is no
 /// warning and, on the 2.5 degree curve at 90 ft/s, RK4 meets CVODE's peak and steady
-/// flanging force within 1 %.
+/// flanging force within 1 %; so does `--rk4-step-auto`, whose one step is 0.8 of the bound
+/// and is checked at the final (flange-contact) state too.
 #[test]
 fn rk4_warns_when_its_step_exceeds_the_linear_stability_bound() {
     let summary = |dir: &PathBuf| -> serde_json::Value {
@@ -586,16 +587,59 @@ fn rk4_warns_when_its_step_exceeds_the_linear_stability_bound() {
         .unwrap()
         .is_empty());
     run(&cvode, &["--solver", "cvode"]);
+    // --rk4-step-auto: one fixed step, 0.8 of the bound at the start, checked at the end too
+    let auto = scratch("rk4-check-auto");
+    let err = run(&auto, &["--solver", "rk4", "--rk4-step-auto"]);
+    assert!(
+        err.contains("RK4 step") && !err.contains("warning"),
+        "{err}"
+    );
+    let checks = summary(&auto)["solver"]["rk4_step_checks"].clone();
+    let checks = checks.as_array().unwrap();
+    assert_eq!(checks.len(), 2, "initial and final (flange-contact) mode");
+    let h = checks[0]["step_s"].as_f64().unwrap();
+    assert!(
+        ((h - 0.8 * band_bound) / band_bound).abs() < 0.03,
+        "step {h} vs 0.8 x {band_bound}"
+    );
     let f =
         |s: &serde_json::Value, k: &str| s["flanging_wheel"]["lateral_force"][k].as_f64().unwrap();
-    let (a, b) = (summary(&fine), summary(&cvode));
-    for k in ["peak", "steady_state"] {
-        assert!(
-            ((f(&a, k) - f(&b, k)) / f(&b, k)).abs() < 0.01,
-            "{k}: RK4 0.3 ms {} vs CVODE {}",
-            f(&a, k),
-            f(&b, k)
-        );
+    let b = summary(&cvode);
+    for (name, a) in [("RK4 0.3 ms", summary(&fine)), ("RK4 auto", summary(&auto))] {
+        for k in ["peak", "steady_state"] {
+            assert!(
+                ((f(&a, k) - f(&b, k)) / f(&b, k)).abs() < 0.01,
+                "{k}: {name} {} vs CVODE {}",
+                f(&a, k),
+                f(&b, k)
+            );
+        }
+    }
+    // only with RK4, and not together with a given step
+    let o = dycurv(&[
+        "run",
+        model,
+        "--solver",
+        "cvode",
+        "--rk4-step-auto",
+        "--out",
+        auto.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let o = dycurv(&[
+        "run",
+        model,
+        "--solver",
+        "rk4",
+        "--rk4-step-auto",
+        "--rk4-step",
+        "0.3ms",
+        "--out",
+        auto.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    for d in [report, fine, cvode, auto] {
+        let _ = std::fs::remove_dir_all(d);
     }
 }
 

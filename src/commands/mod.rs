@@ -207,8 +207,14 @@ pub struct RunArgs {
     /// the conventional car those steps exceed the stability bound of the centre-plate
     /// friction's viscous band (about 0.35 ms), whose torque then chatters across the band
     /// without diverging; `dycurv compare` finds the largest stable step.
-    #[arg(long, value_delimiter = ',', num_args = 1..=2, value_name = "H")]
+    #[arg(long, value_delimiter = ',', num_args = 1..=2, value_name = "H", conflicts_with = "rk4_step_auto")]
     pub rk4_step: Vec<Measure>,
+    /// For `--solver rk4`: one fixed step for the whole run, chosen as 0.8 of the smallest
+    /// stable RK4 step of the car linearised at its initial state (the centre-plate band's
+    /// decay, about 0.35 ms, on the baseline cars); printed, and checked again at the final
+    /// state.
+    #[arg(long)]
+    pub rk4_step_auto: bool,
 }
 
 impl RunArgs {

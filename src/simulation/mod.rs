@@ -406,7 +406,34 @@ pub fn prepare(
     })
 }
 
+/// Share of the linear stability bound that `--rk4-step-auto` takes as its fixed step: the
+/// bound holds for the linearised car at the start; the margin covers its drift over the run
+/// (the check at the final state says whether it sufficed).
+pub const RK4_AUTO_SAFETY: f64 = 0.8;
+
 impl PreparedRun {
+    /// A fixed RK4 step for this run: `safety` times the smallest stable RK4 step over the
+    /// decaying eigenvalues of the car linearised at its initial state (in its initial
+    /// modes), with that check. The linearisation's evaluations do not count as the run's.
+    pub fn stable_rk4_step(&mut self, safety: f64) -> Result<(f64, Rk4StepCheck), CliError> {
+        let before = self.sys.rhs_evals();
+        self.sys
+            .model_mut()
+            .init_modes(0.0, &self.x0)
+            .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
+        let check = check_rk4_step(&mut self.sys, 0.0, &self.x0, &StepSchedule::Fixed(0.0));
+        self.check_evals += self.sys.rhs_evals() - before;
+        let check = check?;
+        match check.bound_s {
+            Some(b) if b.is_finite() && b > 0.0 => Ok((safety * b, check)),
+            _ => Err(CliError::Internal(
+                "--rk4-step-auto: the linearised car at t = 0 has no decaying eigenvalue to \
+                 bound the RK4 step; give --rk4-step"
+                    .into(),
+            )),
+        }
+    }
+
     /// Run the solver from the initial state (RK4 with `rk4_schedule`, by default the report's
     /// 0.75 ms / 0.5 ms scheme). May be called once per prepared run.
     pub fn solve(
@@ -556,10 +583,15 @@ impl PreparedRun {
             states.push(x.to_vec());
             times.push(t);
         }
-        // the step of the final mode too, when the run ended in another mode class
+        // the step of the final mode too, when the run ended in another mode (another step,
+        // or the same step against the eigenvalues of another contact or friction mode)
         if let (Some(schedule), Some(t), Some(x)) = (&rk4_schedule, times.last(), states.last()) {
-            let first_step = rk4_checks.first().and_then(|c| c.step_s);
-            if first_step != schedule.step(model.model().mode_class()) {
+            let first = rk4_checks.first();
+            let first_step = first.and_then(|c| c.step_s);
+            let first_mode = first.map(|c| c.mode.clone());
+            if first_step != schedule.step(model.model().mode_class())
+                || first_mode.as_deref() != Some(model.model().mode_label().as_str())
+            {
                 rk4_checks.push(check_rk4_step_or_note(&mut model, *t, x, schedule));
             }
         }
