@@ -411,6 +411,12 @@ fn run_writes_every_history_column_with_its_unit() {
     let peak = rows.iter().map(|r| r[col].abs()).fold(0.0, f64::max);
     assert!(peak <= 7500.0 * (1.0 + 1e-9), "torque {peak} ft-lb");
     // each truck's contact work is the sum over its wheels, the vehicle's over all of them
+    let at_unit = |name: &str, unit: &str| {
+        header
+            .iter()
+            .position(|h| *h == format!("{name} [{unit}]"))
+            .unwrap_or_else(|| panic!("no column {name} [{unit}]"))
+    };
     let at = |name: &str| {
         header
             .iter()
@@ -441,6 +447,17 @@ fn run_writes_every_history_column_with_its_unit() {
         rows.last().unwrap()[at("truck1.work")] > 10.0,
         "the front truck flanges by 1.5 s"
     );
+    // Nadal's limit at the flanging wheel: in two-point contact its steepest patch is the
+    // flange at the profile pair's two-point contact angle (1.0997 rad, profiles/README.md,
+    // plus the wheelset's roll of about 0.0006 rad), with the flange friction 0.3
+    let last = rows.last().unwrap();
+    let g = last[at_unit("ws1.contact.left.contact_angle", "rad")];
+    assert!((g - 1.0997).abs() < 0.002, "flange contact angle {g} rad");
+    let nadal = (g.tan() - 0.3) / (1.0 + 0.3 * g.tan());
+    let lim = last[at_unit("ws1.contact.left.nadal_limit", "1")];
+    assert!((lim - nadal).abs() < 1e-6, "{lim} vs {nadal}");
+    // the inner wheel's tread (1:20) is flatter than the friction angle: no climb limit
+    assert!(last[at_unit("ws1.contact.right.nadal_limit", "1")] < 0.0);
     assert!(
         peak > 0.9 * 7500.0,
         "front truck should break away by 1.5 s: {peak}"

@@ -77,9 +77,20 @@ pub struct WheelsetMaxima {
     pub track_shift_force: f64,
     /// Smallest vertical force of either wheel on its rail.
     pub vertical_force_min: f64,
-    /// Largest wheel unloading `1 - Q / Q_mean` (`Q_mean` the wheelset's mean wheel load over
-    /// the run).
+    /// Largest wheel unloading `1 - Q / Q_mean` (`Q_mean` the wheelset's time-mean wheel load
+    /// over the run).
     pub unloading: f64,
+    /// Largest derailment quotient: a wheel's L/V over Nadal's flange-climb limit
+    /// `(tan g - mu) / (1 + mu tan g)` at its steepest loaded patch (contact angle `g` to the
+    /// track plane, that patch's friction `mu`), where that limit is positive; 0 when it never
+    /// is (tread contact only). Nadal's criterion is the single-point flange-climb limit; in
+    /// two-point contact the wheel's whole L/V against the flange's limit is the usual
+    /// conservative reading.
+    pub nadal_ratio: f64,
+    /// Time of the largest derailment quotient (s).
+    pub t_nadal_ratio: f64,
+    /// Nadal's limit at that time.
+    pub nadal_limit: f64,
 }
 
 /// A contact event.
@@ -314,8 +325,12 @@ pub fn write_outputs(
         let (ll, lr) = (c("left", "lateral_force")?, c("right", "lateral_force")?);
         let (vl, vr) = (c("left", "vertical_force")?, c("right", "vertical_force")?);
         let (ql, qr) = (c("left", "l_over_v")?, c("right", "l_over_v")?);
-        let n = run.channels.len().max(1) as f64;
-        let q_mean = run.channels.iter().map(|x| x[vl] + x[vr]).sum::<f64>() / (2.0 * n);
+        let (nl, nr) = (c("left", "nadal_limit")?, c("right", "nadal_limit")?);
+        // time mean (the dense rows after a mode change must not weigh)
+        let q = series(run, |x, _| 0.5 * (x[vl] + x[vr]));
+        let q_mean = super::time_mean(t, &q)
+            .or_else(|| q.first().copied())
+            .unwrap_or(0.0);
         let mut mx = WheelsetMaxima {
             lateral_force: f64::NEG_INFINITY,
             l_over_v: f64::NEG_INFINITY,
@@ -323,6 +338,9 @@ pub fn write_outputs(
             track_shift_force: 0.0,
             vertical_force_min: f64::INFINITY,
             unloading: f64::NEG_INFINITY,
+            nadal_ratio: 0.0,
+            t_nadal_ratio: 0.0,
+            nadal_limit: 0.0,
         };
         for (x, &tk) in run.channels.iter().zip(t) {
             mx.lateral_force = mx.lateral_force.max(x[ll]).max(x[lr]);
@@ -336,6 +354,13 @@ pub fn write_outputs(
             mx.vertical_force_min = mx.vertical_force_min.min(qmin);
             if q_mean > 0.0 {
                 mx.unloading = mx.unloading.max(1.0 - qmin / q_mean);
+            }
+            for (lv, lim) in [(x[ql], x[nl]), (x[qr], x[nr])] {
+                if lim > 0.0 && lv / lim > mx.nadal_ratio {
+                    mx.nadal_ratio = lv / lim;
+                    mx.t_nadal_ratio = tk;
+                    mx.nadal_limit = lim;
+                }
             }
         }
         mx.lateral_force = f(mx.lateral_force, Quantity::Force);
@@ -675,18 +700,19 @@ pub fn print_summary(s: &Summary) {
         );
     }
     println!(
-        "\n{:<8} {:>18} {:>8} {:>18} {:>11}   (maxima over the run)",
+        "\n{:<8} {:>18} {:>8} {:>18} {:>11} {:>12}   (maxima over the run)",
         "wheelset",
         format!("lateral [{fu}]"),
         "L/V",
         format!("track shift [{fu}]"),
-        "unloading"
+        "unloading",
+        "L/V / Nadal"
     );
     for w in &s.wheelsets {
         let m = &w.maxima;
         println!(
-            "{:<8} {:>18.1} {:>8.3} {:>18.1} {:>11.3}",
-            w.name, m.lateral_force, m.l_over_v, m.track_shift_force, m.unloading
+            "{:<8} {:>18.1} {:>8.3} {:>18.1} {:>11.3} {:>12.3}",
+            w.name, m.lateral_force, m.l_over_v, m.track_shift_force, m.unloading, m.nadal_ratio
         );
     }
     println!("\ncontact events:");

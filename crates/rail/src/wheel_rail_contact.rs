@@ -903,7 +903,7 @@ impl Lu4 {
 
 /// Per-wheel output channels, in the order `reactions` writes them (nine per wheel, left wheel
 /// first, then the two net excursions).
-const WHEEL_OUTPUTS: [(&str, Quantity); 15] = [
+const WHEEL_OUTPUTS: [(&str, Quantity); 17] = [
     ("lateral_force", Quantity::Force),
     ("vertical_force", Quantity::Force),
     ("normal_tread", Quantity::Force),
@@ -919,6 +919,8 @@ const WHEEL_OUTPUTS: [(&str, Quantity); 15] = [
     ("flange_xi_x", Quantity::Ratio),
     ("flange_xi_y", Quantity::Ratio),
     ("flange_xi_sp", Quantity::PerLength),
+    ("contact_angle", Quantity::Angle),
+    ("nadal_limit", Quantity::Ratio),
 ];
 
 impl ConstraintElement for WheelRailContact {
@@ -1058,7 +1060,8 @@ impl ConstraintElement for WheelRailContact {
         if let Some(o) = outputs {
             // per wheel: lateral force on the rail (positive outward), vertical force on the rail
             // (positive down), normal forces tread/flange, L/V, mode code, dissipated contact work
-            // tread/flange/total (positive), creepages of the tread and flange patches
+            // tread/flange/total (positive), creepages of the tread and flange patches, contact
+            // angle of the steepest loaded patch and Nadal's L/V limit there
             for (i, side) in Side::BOTH.into_iter().enumerate() {
                 let (t, fl) = (2 * i, 2 * i + 1);
                 let lat = -(out[t].force.y + out[fl].force.y) * side.sign();
@@ -1089,6 +1092,29 @@ impl ConstraintElement for WheelRailContact {
                     o[base + 10 + 3 * j] = xi.xi_y;
                     o[base + 11 + 3 * j] = xi.xi_sp;
                 }
+                // the steepest loaded patch of the wheel: its contact angle to the track plane
+                // (the patch normal's tilt, wheelset roll included) and Nadal's flange-climb
+                // limit of L/V there, (tan g - mu) / (1 + mu tan g) with that patch's friction
+                // (<= 0 where the angle is below the friction angle: no climb by Nadal)
+                let (gamma, mu) = [t, fl]
+                    .into_iter()
+                    .filter(|&k| patches[k].active)
+                    .map(|k| {
+                        let nrm = patches[k].frame.normal;
+                        let mu = if patches[k].flange {
+                            self.flange.mu()
+                        } else {
+                            self.tread.mu()
+                        };
+                        (nrm.y.abs().atan2(nrm.z.abs()), mu)
+                    })
+                    .fold(
+                        (0.0_f64, self.tread.mu()),
+                        |a, b| if b.0 > a.0 { b } else { a },
+                    );
+                let tg = gamma.tan();
+                o[base + 15] = gamma;
+                o[base + 16] = (tg - mu) / (1.0 + mu * tg);
             }
             let (el, er) = self.excursions(ctx, own);
             o[2 * WHEEL_OUTPUTS.len()] = el;
