@@ -784,6 +784,44 @@ fn batch_runs_every_model_on_every_scenario_as_run_does() {
         );
         let _ = std::fs::remove_dir_all(&alone_dir);
     }
+    // --summary-only: the same table, each case folder with its summary and manifest only
+    let lean = scratch("batch-lean");
+    let out = dycurv(&[
+        "batch",
+        models[0],
+        models[1],
+        "--scenarios",
+        "models/scenarios/curve-entry-5deg.ron",
+        "--summary-only",
+        "--out",
+        lean.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let table: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(lean.join("batch.json")).unwrap()).unwrap();
+    for (a, b) in table["cases"].as_array().unwrap().iter().zip(&cases) {
+        for k in [
+            "force_steady",
+            "force_peak",
+            "work_steady",
+            "first_flange_contact",
+        ] {
+            assert_eq!(a[k], b[k], "{k}");
+        }
+        let folder = lean.join(a["folder"].as_str().unwrap());
+        let mut files: Vec<String> = std::fs::read_dir(&folder)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        files.sort();
+        assert_eq!(
+            files,
+            ["manifest.json", "summary.json"],
+            "{}",
+            folder.display()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&lean);
     let _ = std::fs::remove_dir_all(&dir);
     let bad = scratch("batch-bad");
     let out = dycurv(&[

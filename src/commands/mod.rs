@@ -425,6 +425,11 @@ pub struct BatchArgs {
     /// Cases run at the same time (threads); default: the number of CPUs.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(usize))]
     pub jobs: Option<usize>,
+    /// Write only each case's `summary.json` (and its manifest), not its `history.csv` and
+    /// plots: for sweeps of many cases (a 9 s case's history is about 6 MB, and writing it
+    /// and the plots takes most of a case's time). The batch tables are the same.
+    #[arg(long)]
+    pub summary_only: bool,
 }
 
 /// Entry points of the simulation subcommands (implemented in [`crate::simulation`]).

@@ -231,7 +231,18 @@ fn run_case(
         rd.set_metadata("scenario", case.scenario.path.display().to_string());
         rd.set_metadata("units", units.name());
         rd.set_metadata("solver", data.result.solver);
-        let s = summary::write_outputs(&data, units, &mut rd, &case.model.display().to_string())?;
+        let outputs = if args.summary_only {
+            summary::RunOutputs::SummaryOnly
+        } else {
+            summary::RunOutputs::Full
+        };
+        let s = summary::write_outputs_as(
+            &data,
+            units,
+            &mut rd,
+            &case.model.display().to_string(),
+            outputs,
+        )?;
         let f = &s.flanging_wheel.lateral_force;
         row.settled = s.steady_state["settled"].as_bool();
         row.force_steady = Some(f.steady_state);

@@ -218,12 +218,33 @@ fn ch(run: &RunData, name: &str) -> Result<usize, CliError> {
         .ok_or_else(|| CliError::Internal(format!("missing output channel {name}")))
 }
 
+/// Which files a run writes into its folder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RunOutputs {
+    /// `history.csv`, `summary.json` and the plots.
+    #[default]
+    Full,
+    /// `summary.json` only (large sweeps: the history of a 9 s run is about 6 MB).
+    SummaryOnly,
+}
+
 /// Compute the summary and write every output file into `dir`.
 pub fn write_outputs(
     run: &RunData,
     units: UnitSystem,
     dir: &mut RunDir,
     model_path: &str,
+) -> Result<Summary, CliError> {
+    write_outputs_as(run, units, dir, model_path, RunOutputs::Full)
+}
+
+/// Compute the summary and write the files `outputs` names into `dir`.
+pub fn write_outputs_as(
+    run: &RunData,
+    units: UnitSystem,
+    dir: &mut RunDir,
+    model_path: &str,
+    outputs: RunOutputs,
 ) -> Result<Summary, CliError> {
     let t = &run.times;
     if t.is_empty() {
@@ -471,6 +492,10 @@ pub fn write_outputs(
             "warnings": run.rk4_checks.iter().filter_map(|c| c.warning()).collect::<Vec<_>>(),
         }),
     };
+    if outputs == RunOutputs::SummaryOnly {
+        dir.write_json("summary.json", "curving summary", &summary)?;
+        return Ok(summary);
+    }
     // time histories
     let mut cols = vec![
         Column::new("t", "s"),
