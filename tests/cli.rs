@@ -733,8 +733,9 @@ fn batch_of_two_on_5_degrees(dir: &Path, models: [&str; 2], code: i32) -> Vec<se
 
 /// `dycurv batch`: every model on every scenario, two at a time. The table has a row per
 /// case, each case folder holds the `dycurv run` outputs, and a case run in the batch gives
-/// the same summary as the same case run alone (the cases share nothing). A missing input
-/// file is bad input (exit 2) before anything runs or is written.
+/// the same summary as the same case run alone (the cases share nothing); `--summary-only`
+/// gives the same table with only each case's summary written. A missing input file is bad
+/// input (exit 2) before anything runs or is written.
 #[test]
 fn batch_runs_every_model_on_every_scenario_as_run_does() {
     let dir = scratch("batch");
