@@ -642,7 +642,10 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
                     units.from_si(c.radius, Quantity::Length),
                     units.from_si(c.speed, Quantity::VehicleSpeed),
                     c.superelevation.to_degrees(),
-                    s.cant_deficiency.to_degrees(),
+                    // rounding leaves a balance case at about -1e-15 deg: print it as 0.000
+                    Some(s.cant_deficiency.to_degrees())
+                        .filter(|v| v.abs() >= 5e-4)
+                        .unwrap_or(0.0),
                     units.from_si(s.flanging_force, Quantity::Force),
                     s.flanging_l_over_v,
                     units.from_si(s.work_leading_outer, Quantity::WorkPerDistance),
