@@ -492,7 +492,9 @@ fn speed_for_unbalance(u: f64, radius: f64, bank: f64) -> f64 {
 /// of Table 2.1) `h_G = 4.81 ft`; its tread contact lies at most 29.9 in from the track
 /// centre, so `u < 0.518`. At half that bound every wheel stays loaded; 15 % above it the
 /// steady solution must end at a wheel's lift-off, reported as a failure (continuous contact
-/// is the model's assumption), not as an equilibrium with a pulling wheel.
+/// is the model's assumption), not as an equilibrium with a pulling wheel, and the lift-off it
+/// reports lies below the bound (and above 70 % of it: the suspension's sway and roll and the
+/// wheelsets' outward shift move the centre of mass out by inches, not feet).
 #[test]
 fn inner_wheel_lift_ends_the_steady_solution_beyond_the_overturning_limit() {
     let ft = 0.3048;
@@ -536,6 +538,20 @@ fn inner_wheel_lift_ends_the_steady_solution_beyond_the_overturning_limit() {
             let m = e.to_string();
             assert!(m.contains("unloads completely"), "{m}");
             assert_eq!(e.exit_code(), 3, "{m}");
+            // where: below the rigid bound, and not absurdly far below it
+            let phi_d: f64 = m
+                .split("cant deficiency of about ")
+                .nth(1)
+                .and_then(|r| r.split(' ').next())
+                .and_then(|v| v.parse::<f64>().ok())
+                .unwrap_or_else(|| panic!("no lift-off cant deficiency in: {m}"))
+                .to_radians();
+            let c = phi_d + bank; // V^2 / (g R) at the lift-off
+            let u = (c * bank.cos() - bank.sin()) / (c * bank.sin() + bank.cos());
+            assert!(
+                u <= bound && u >= 0.7 * bound,
+                "lift-off at u = {u:.3}, rigid bound {bound:.3}"
+            );
         }
     }
 }

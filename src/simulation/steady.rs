@@ -228,15 +228,38 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
     }
     let (mut sys, eq) =
         equilibrium::solve_continuation(|p| build(p).map(|(s, _)| s), 0.0, &x0, &eo).map_err(
-            |e| CliError::Solver {
-                context: format!(
+            |e| {
+                let mut context = format!(
                     "steady state of {} (R = {:.2} m, V = {:.3} m/s, bank {:.4} rad)",
                     vehicle_path.display(),
                     case.radius,
                     case.speed,
                     case.superelevation
-                ),
-                source: Box::new(e),
+                );
+                // a wheel lifting off on the way: say where, in the case's own terms (the
+                // continuation scales curvature and bank together, so the cant deficiency
+                // grows in proportion to its parameter)
+                if let equilibrium::EquilibriumError::Stalled {
+                    parameter, last, ..
+                } = &e
+                {
+                    if last.to_string().contains("unloads completely") {
+                        let g = parts.gravity;
+                        let phi_d =
+                            case.speed * case.speed / (g * case.radius) - case.superelevation;
+                        context.push_str(&format!(
+                            ": a wheel lifts off at a cant deficiency of about {:.2} deg \
+                             ({:.1} % of the way from the tangent to this case): beyond it \
+                             the wheel leaves its rail, the onset of overturning",
+                            (parameter * phi_d).to_degrees(),
+                            100.0 * parameter
+                        ));
+                    }
+                }
+                CliError::Solver {
+                    context,
+                    source: Box::new(e),
+                }
             },
         )?;
     // outputs at the solution
