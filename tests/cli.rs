@@ -447,17 +447,30 @@ fn run_writes_every_history_column_with_its_unit() {
         rows.last().unwrap()[at("truck1.work")] > 10.0,
         "the front truck flanges by 1.5 s"
     );
-    // Nadal's limit at the flanging wheel: in two-point contact its steepest patch is the
-    // flange at the profile pair's two-point contact angle (1.0997 rad, profiles/README.md,
-    // plus the wheelset's roll of about 0.0006 rad), with the flange friction 0.3
+    // the flanging wheel's steepest loaded patch in two-point contact is the flange, at the
+    // profile pair's two-point contact angle (1.0997 rad, profiles/README.md, plus the
+    // wheelset's roll of about 0.0006 rad)
     let last = rows.last().unwrap();
     let g = last[at_unit("ws1.contact.left.contact_angle", "rad")];
     assert!((g - 1.0997).abs() < 0.002, "flange contact angle {g} rad");
-    let nadal = (g.tan() - 0.3) / (1.0 + 0.3 * g.tan());
-    let lim = last[at_unit("ws1.contact.left.nadal_limit", "1")];
-    assert!((lim - nadal).abs() < 1e-6, "{lim} vs {nadal}");
-    // the inner wheel's tread (1:20) is flatter than the friction angle: no climb limit
-    assert!(last[at_unit("ws1.contact.right.nadal_limit", "1")] < 0.0);
+    // Nadal's limit in the summary is taken at the steepest angle the pair can reach: the AAR
+    // wheel's 70 degree flange face, with the flange friction 0.3
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let m = &s["wheelsets"][0]["maxima"];
+    let lim = m["nadal_limit"].as_f64().unwrap();
+    let face = 70_f64.to_radians();
+    let nadal = (face.tan() - 0.3) / (1.0 + 0.3 * face.tan());
+    assert!(
+        (lim - nadal).abs() < 0.02 * nadal,
+        "{lim} vs {nadal} at 70 deg"
+    );
+    let ratio = m["nadal_ratio"].as_f64().unwrap();
+    let lv = m["l_over_v"].as_f64().unwrap();
+    assert!(
+        (ratio - lv / lim).abs() < 1e-9 && ratio < 1.0,
+        "{ratio} vs {lv} / {lim}"
+    );
     assert!(
         peak > 0.9 * 7500.0,
         "front truck should break away by 1.5 s: {peak}"

@@ -81,15 +81,13 @@ pub struct WheelsetMaxima {
     /// over the run).
     pub unloading: f64,
     /// Largest derailment quotient: a wheel's L/V over Nadal's flange-climb limit
-    /// `(tan g - mu) / (1 + mu tan g)` at its steepest loaded patch (contact angle `g` to the
-    /// track plane, that patch's friction `mu`), where that limit is positive; 0 when it never
-    /// is (tread contact only). Nadal's criterion is the single-point flange-climb limit; in
-    /// two-point contact the wheel's whole L/V against the flange's limit is the usual
-    /// conservative reading.
+    /// `(tan g - mu) / (1 + mu tan g)` at the steepest contact angle `g` its profile pair can
+    /// reach (the flange face; the flange friction `mu`), the usual reading of Nadal's
+    /// criterion; 0 when that limit is not positive.
     pub nadal_ratio: f64,
     /// Time of the largest derailment quotient (s).
     pub t_nadal_ratio: f64,
-    /// Nadal's limit at that time.
+    /// The Nadal limit of that wheel.
     pub nadal_limit: f64,
 }
 
@@ -346,7 +344,7 @@ pub fn write_outputs_as(
         let (ll, lr) = (c("left", "lateral_force")?, c("right", "lateral_force")?);
         let (vl, vr) = (c("left", "vertical_force")?, c("right", "vertical_force")?);
         let (ql, qr) = (c("left", "l_over_v")?, c("right", "l_over_v")?);
-        let (nl, nr) = (c("left", "nadal_limit")?, c("right", "nadal_limit")?);
+        let [nl, nr] = run.parts.nadal_limit;
         // time mean (the dense rows after a mode change must not weigh)
         let q = series(run, |x, _| 0.5 * (x[vl] + x[vr]));
         let q_mean = super::time_mean(t, &q)
@@ -376,7 +374,7 @@ pub fn write_outputs_as(
             if q_mean > 0.0 {
                 mx.unloading = mx.unloading.max(1.0 - qmin / q_mean);
             }
-            for (lv, lim) in [(x[ql], x[nl]), (x[qr], x[nr])] {
+            for (lv, lim) in [(x[ql], nl), (x[qr], nr)] {
                 if lim > 0.0 && lv / lim > mx.nadal_ratio {
                     mx.nadal_ratio = lv / lim;
                     mx.t_nadal_ratio = tk;

@@ -355,6 +355,11 @@ pub struct VehicleParts {
     pub flange_clearance: Option<f64>,
     /// Gravity (m/s^2).
     pub gravity: f64,
+    /// Steepest contact angle each wheel (left, right) can reach on its rail (rad), from the
+    /// contact geometry ([`crate::wheel_rail_contact::steepest_contact_angle`]); 0 if none.
+    pub steepest_contact_angle: [f64; 2],
+    /// Nadal's flange-climb limit of L/V at that angle with the flange friction, per wheel.
+    pub nadal_limit: [f64; 2],
 }
 
 /// Read a vehicle file.
@@ -547,6 +552,9 @@ pub fn build(
         });
     }
     let yfc = geometry.flange_clearance(crate::wheel_rail_contact::Side::Left);
+    let gamma_max = crate::wheel_rail_contact::Side::BOTH.map(|side| {
+        crate::wheel_rail_contact::steepest_contact_angle(geometry.as_ref(), side).unwrap_or(0.0)
+    });
     if def.trucks.is_empty() {
         return Err(invalid(
             "trucks",
@@ -956,6 +964,9 @@ pub fn build(
             r0,
             flange_clearance: yfc,
             gravity: g,
+            steepest_contact_angle: gamma_max,
+            nadal_limit: gamma_max
+                .map(|gm| crate::wheel_rail_contact::nadal_limit(gm, cd.mu_flange)),
         },
     ))
 }

@@ -119,6 +119,40 @@ pub trait WheelsetGeometry: Send + Sync {
     }
 }
 
+/// The steepest contact angle (rad, relative to the wheelset axis) that `side`'s wheel can
+/// reach on its rail: the largest angle of its flange contact (or, for a single-point
+/// profile, of its only contact) over the tabulated excursions towards its flange, sampled
+/// every 0.01 mm up to where the geometry ends (or 100 mm). `None` if no excursion has a
+/// contact point.
+pub fn steepest_contact_angle(geometry: &dyn WheelsetGeometry, side: Side) -> Option<f64> {
+    const STEP: f64 = 1e-5;
+    let mut best: Option<f64> = None;
+    for k in 0..=10_000 {
+        let e = side.sign() * STEP * k as f64;
+        // the flange's table may start only near the clearance; the tread's is continued
+        // past it: the largest angle of either, until neither has a point
+        let angles = [geometry.flange(side, e), Some(geometry.tread(side, e))]
+            .into_iter()
+            .flatten()
+            .filter_map(|r| r.ok().map(|p| p.delta))
+            .filter(|d| d.is_finite())
+            .reduce(f64::max);
+        match angles {
+            Some(d) => best = Some(best.map_or(d, |b| b.max(d))),
+            None => break,
+        }
+    }
+    best
+}
+
+/// Nadal's flange-climb limit of L/V, `(tan g - mu) / (1 + mu tan g)`, at contact angle `g`
+/// (rad) with friction `mu`: a wheel whose L/V exceeds it at that angle climbs. Not positive
+/// where `tan g <= mu` (no limit there).
+pub fn nadal_limit(gamma: f64, mu: f64) -> f64 {
+    let t = gamma.tan();
+    (t - mu) / (1.0 + mu * t)
+}
+
 /// Parameters of one wheelset's contact with its rails.
 #[derive(Clone)]
 pub struct WheelRailParams {
@@ -903,7 +937,7 @@ impl Lu4 {
 
 /// Per-wheel output channels, in the order `reactions` writes them (nine per wheel, left wheel
 /// first, then the two net excursions).
-const WHEEL_OUTPUTS: [(&str, Quantity); 17] = [
+const WHEEL_OUTPUTS: [(&str, Quantity); 16] = [
     ("lateral_force", Quantity::Force),
     ("vertical_force", Quantity::Force),
     ("normal_tread", Quantity::Force),
@@ -920,7 +954,6 @@ const WHEEL_OUTPUTS: [(&str, Quantity); 17] = [
     ("flange_xi_y", Quantity::Ratio),
     ("flange_xi_sp", Quantity::PerLength),
     ("contact_angle", Quantity::Angle),
-    ("nadal_limit", Quantity::Ratio),
 ];
 
 impl ConstraintElement for WheelRailContact {
@@ -1061,7 +1094,7 @@ impl ConstraintElement for WheelRailContact {
             // per wheel: lateral force on the rail (positive outward), vertical force on the rail
             // (positive down), normal forces tread/flange, L/V, mode code, dissipated contact work
             // tread/flange/total (positive), creepages of the tread and flange patches, contact
-            // angle of the steepest loaded patch and Nadal's L/V limit there
+            // angle of the steepest loaded patch
             for (i, side) in Side::BOTH.into_iter().enumerate() {
                 let (t, fl) = (2 * i, 2 * i + 1);
                 let lat = -(out[t].force.y + out[fl].force.y) * side.sign();
@@ -1092,29 +1125,16 @@ impl ConstraintElement for WheelRailContact {
                     o[base + 10 + 3 * j] = xi.xi_y;
                     o[base + 11 + 3 * j] = xi.xi_sp;
                 }
-                // the steepest loaded patch of the wheel: its contact angle to the track plane
-                // (the patch normal's tilt, wheelset roll included) and Nadal's flange-climb
-                // limit of L/V there, (tan g - mu) / (1 + mu tan g) with that patch's friction
-                // (<= 0 where the angle is below the friction angle: no climb by Nadal)
-                let (gamma, mu) = [t, fl]
+                // the contact angle to the track plane of the wheel's steepest loaded patch
+                // (the patch normal's tilt, wheelset roll included)
+                o[base + 15] = [t, fl]
                     .into_iter()
                     .filter(|&k| patches[k].active)
                     .map(|k| {
                         let nrm = patches[k].frame.normal;
-                        let mu = if patches[k].flange {
-                            self.flange.mu()
-                        } else {
-                            self.tread.mu()
-                        };
-                        (nrm.y.abs().atan2(nrm.z.abs()), mu)
+                        nrm.y.abs().atan2(nrm.z.abs())
                     })
-                    .fold(
-                        (0.0_f64, self.tread.mu()),
-                        |a, b| if b.0 > a.0 { b } else { a },
-                    );
-                let tg = gamma.tan();
-                o[base + 15] = gamma;
-                o[base + 16] = (tg - mu) / (1.0 + mu * tg);
+                    .fold(0.0_f64, f64::max);
             }
             let (el, er) = self.excursions(ctx, own);
             o[2 * WHEEL_OUTPUTS.len()] = el;
