@@ -426,3 +426,36 @@ fn creepage_channels_follow_the_rolling_kinematics() {
         }
     }
 }
+
+/// Nadal's limit: at 70 degrees with friction 0.3 it is `(tan 70 - 0.3) / (1 + 0.3 tan 70)`
+/// = 1.3416 (the Y/Q bounds of running-safety practice come from the same formula), and it
+/// vanishes at the friction angle `atan(mu)`. The steepest contact angle of a two-cone wheel
+/// is its flange cone's; of a single cone, the tread's.
+#[test]
+fn nadal_limit_and_steepest_contact_angle() {
+    use dycurv_rail::wheel_rail_contact::{nadal_limit, steepest_contact_angle, Side};
+    let t70 = 70_f64.to_radians().tan();
+    assert!(
+        (nadal_limit(70_f64.to_radians(), 0.3) - (t70 - 0.3) / (1.0 + 0.3 * t70)).abs() < 1e-15
+    );
+    assert!((nadal_limit(70_f64.to_radians(), 0.3) - 1.3416).abs() < 1e-4);
+    assert!(nadal_limit(0.3_f64.atan(), 0.3).abs() < 1e-15);
+    assert!(nadal_limit(0.05, 0.3) < 0.0);
+    let flanged = ConicalGeometry {
+        r0: 0.45,
+        a: 0.75,
+        lambda: 0.05,
+        flange: Some((0.008, 1.2, 0.01, 0.02)),
+    };
+    for side in Side::BOTH {
+        assert_eq!(steepest_contact_angle(&flanged, side), Some(1.2));
+    }
+    let cone = ConicalGeometry {
+        flange: None,
+        ..flanged
+    };
+    assert_eq!(
+        steepest_contact_angle(&cone, Side::Left),
+        Some(0.05_f64.atan())
+    );
+}
