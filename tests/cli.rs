@@ -945,6 +945,16 @@ fn a_wheel_lifting_off_fails_the_run_and_keeps_its_results() {
     assert!(err.contains("unloads completely"), "{err}");
     let t_fail = summary["solver"]["t_final"].as_f64().unwrap();
     assert!(t_fail > 0.0 && t_fail < 14.0, "{t_fail}");
+    // the failure's time, mode and offending state, by name
+    let failure = &summary["solver"]["failure"];
+    assert_eq!(failure["t"].as_f64().unwrap(), t_fail);
+    assert!(
+        failure["mode"].as_str().unwrap().contains("2pt"),
+        "{failure}"
+    );
+    let state = failure["state"].as_object().unwrap();
+    assert_eq!(state.len(), 42, "the 42 states of the report's Table B.2");
+    assert!(state["ws1.y [in]"].as_f64().unwrap() > 0.3, "{failure}");
     // the history stops at the failure, where the lifting wheel's normal force is zero
     let hist = std::fs::read_to_string(folder.join("history.csv")).unwrap();
     let mut lines = hist.lines();

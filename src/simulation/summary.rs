@@ -211,6 +211,19 @@ fn steady_peak(t: &[f64], v: &[f64], from: usize) -> SteadyPeak {
     }
 }
 
+/// The display quantity of an ODE state, from its name (rates, angles, small lengths).
+fn state_quantity(n: &str) -> Quantity {
+    if n.ends_with("spin_rate") || n.ends_with("yaw_dot") || n.ends_with("roll_dot") {
+        Quantity::AngularSpeed
+    } else if n.ends_with("_dot") {
+        Quantity::Speed
+    } else if n.ends_with(".yaw") || n.ends_with(".roll") {
+        Quantity::Angle
+    } else {
+        Quantity::SmallLength
+    }
+}
+
 fn ch(run: &RunData, name: &str) -> Result<usize, CliError> {
     run.channel(name)
         .ok_or_else(|| CliError::Internal(format!("missing output channel {name}")))
@@ -474,6 +487,21 @@ pub fn write_outputs_as(
             "name": run.result.solver,
             "completed": run.result.error.is_none(),
             "error": run.result.error.as_ref().map(|e| e.to_string()),
+            // where it failed: time, mode and the offending state, by name, in the history's
+            // units (the state of the ODE form; an IDA state carries the normal forces after)
+            "failure": run.result.error.as_ref().map(|e| serde_json::json!({
+                "t": e.t,
+                "mode": e.mode,
+                "state": run
+                    .state_names
+                    .iter()
+                    .zip(&e.state)
+                    .map(|(n, &v)| {
+                        let q = state_quantity(n);
+                        (format!("{n} [{}]", units.label(q)), serde_json::json!(units.from_si(v, q)))
+                    })
+                    .collect::<serde_json::Map<_, _>>(),
+            })),
             "t_final": run.result.t_final,
             "steps": st.steps,
             "rhs_evals": st.rhs_evals.max(run.model_evals),
@@ -504,15 +532,7 @@ pub fn write_outputs_as(
         ),
     ];
     for n in &run.state_names {
-        let q = if n.ends_with("spin_rate") || n.ends_with("yaw_dot") || n.ends_with("roll_dot") {
-            Quantity::AngularSpeed
-        } else if n.ends_with("_dot") {
-            Quantity::Speed
-        } else if n.ends_with(".yaw") || n.ends_with(".roll") {
-            Quantity::Angle
-        } else {
-            Quantity::SmallLength
-        };
+        let q = state_quantity(n);
         cols.push(Column::scaled(
             n.clone(),
             units.label(q),
