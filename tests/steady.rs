@@ -604,6 +604,13 @@ fn cant_deficiency_sweep_runs_each_curve_at_its_own_speed() {
         );
         let cd_got = c["case"]["cant_deficiency_deg"].as_f64().unwrap();
         assert!((cd_got - cd).abs() < 1e-9, "{cd_got} vs {cd}");
+        // the flanging wheel's L/V against Nadal's limit at the AAR flange face (70 deg,
+        // friction 0.3: 1.342; the pair's steepest contact reaches 70.2 deg)
+        let fw = &c["flanging_wheel"];
+        let lim = fw["nadal_limit"].as_f64().unwrap();
+        assert!((lim - 1.342).abs() < 0.02, "Nadal limit {lim}");
+        let lv = fw["l_over_v"]["steady_state"].as_f64().unwrap();
+        assert!((fw["nadal_ratio"].as_f64().unwrap() - lv / lim).abs() < 1e-12);
     }
     // the balance case equals the same speed given directly
     let v10 = (g * radius_from_degree_chord(10.0).unwrap() * bank).sqrt();

@@ -361,6 +361,12 @@ pub fn summary_json(s: &SteadySolution, units: UnitSystem, model: &str) -> serde
     let ss = |v: f64| json!({ "steady_state": v });
     let deg = degree_chord_from_radius(s.case.radius).ok();
     let e = &s.equilibrium;
+    let nadal_limit = s.parts.nadal_limit[if s.outer_sign > 0.0 { 0 } else { 1 }];
+    let nadal_ratio = if nadal_limit > 0.0 {
+        s.flanging_l_over_v / nadal_limit
+    } else {
+        0.0
+    };
     json!({
         "units": units.name(),
         "unit_labels": {
@@ -406,6 +412,10 @@ pub fn summary_json(s: &SteadySolution, units: UnitSystem, model: &str) -> serde
         "flanging_wheel": {
             "lateral_force": ss(f(s.flanging_force, Quantity::Force)),
             "l_over_v": ss(s.flanging_l_over_v),
+            // its L/V against Nadal's limit at the pair's steepest contact angle (as the
+            // dynamic run's maxima)
+            "nadal_limit": nadal_limit,
+            "nadal_ratio": nadal_ratio,
         },
         "contact_work": {
             "leading_outer_wheel": ss(f(s.work_leading_outer, Quantity::WorkPerDistance)),
