@@ -20,6 +20,27 @@ fn run(model: &str, solver: SolverChoice) -> (RunData, Summary) {
     (data, s)
 }
 
+/// The baseline run of `model` with RK4 at one fixed step, 0.8 of the linearised car's
+/// stability bound at the start (`dycurv run --rk4-step-auto`).
+fn run_rk4_auto(model: &str) -> (f64, Summary) {
+    let scn = scenario::load(Path::new(SCENARIO)).expect("scenario");
+    let mut prepared =
+        dycurv::simulation::prepare(Path::new(model), scn, SolverChoice::Rk4, None).unwrap();
+    let (h, _) = prepared
+        .stable_rk4_step(dycurv::simulation::RK4_AUTO_SAFETY)
+        .unwrap();
+    let result = prepared
+        .solve(Some(dycurv_solvers::StepSchedule::Fixed(h)), None)
+        .unwrap();
+    let data = prepared.finish(result).unwrap();
+    assert!(data.result.error.is_none(), "{model}: RK4 auto failed");
+    let name = format!(
+        "curve-entry-{}-rk4-auto",
+        Path::new(model).file_stem().unwrap().to_string_lossy()
+    );
+    (h, common::summarise(&data, &name))
+}
+
 /// Time of the first contact event at the leading wheelset's outer wheel (its flange contact).
 fn first_lead_flange_contact(s: &Summary) -> f64 {
     s.first_flange_contact("ws1").expect("flange contact")
@@ -396,6 +417,38 @@ fn user_supplied_contact_functions_reproduce_the_computed_geometry() {
 fn conventional_new_aar_settles_with_the_1983_scheme() {
     let (_, r) = run("models/conventional-new-aar.ron", SolverChoice::Rk4);
     assert_eq!(r.steady_state["settled"].as_bool(), Some(true));
+}
+
+/// The same car with RK4 below the band's bound (one fixed step, 0.8 of the bound of the
+/// linearised car at the start, `--rk4-step-auto`: 0.277 ms against `2.785 I_FZ / k_o` =
+/// 0.348 ms) settles like CVODE, and the two agree on the peak and steady flanging force
+/// within 0.2 %: the scheme is sound, the 1983 steps are not.
+#[test]
+fn conventional_new_aar_settles_with_rk4_below_the_band_bound() {
+    let (h, r) = run_rk4_auto("models/conventional-new-aar.ron");
+    let bound = 2.785_293_563 * 1251.0 / 1.0e7;
+    assert!(
+        h < bound && h > 0.7 * bound,
+        "step {h} s vs bound {bound} s"
+    );
+    assert_eq!(r.steady_state["settled"].as_bool(), Some(true));
+    let (_, c) = run("models/conventional-new-aar.ron", SolverChoice::Cvode);
+    let (fr, fc) = (
+        &r.flanging_wheel.lateral_force,
+        &c.flanging_wheel.lateral_force,
+    );
+    assert!(
+        within(fr.peak, fc.peak, 0.002),
+        "{} vs {}",
+        fr.peak,
+        fc.peak
+    );
+    assert!(
+        within(fr.steady_state, fc.steady_state, 0.002),
+        "{} vs {}",
+        fr.steady_state,
+        fc.steady_state
+    );
 }
 
 /// The report's curvature study (section 3.2.1, Tables 3.1 and 3.2: the same spiral into 2.5
