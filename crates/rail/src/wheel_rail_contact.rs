@@ -121,28 +121,69 @@ pub trait WheelsetGeometry: Send + Sync {
 
 /// The steepest contact angle (rad, relative to the wheelset axis) that `side`'s wheel can
 /// reach on its rail: the largest angle of its flange contact (or, for a single-point
-/// profile, of its only contact) over the tabulated excursions towards its flange, sampled
-/// every 0.01 mm up to where the geometry ends (or 100 mm). `None` if no excursion has a
-/// contact point.
+/// profile, of its only contact) over the tabulated excursions towards its flange, up to where
+/// the geometry ends (or 100 mm). Scanned every 0.1 mm, then refined every 1 um around the
+/// largest sample and at the end of the table (located by bisection to 1 nm), so a maximum
+/// at the table's end (a conformal flange) is found as well as one on a flat face. `None` if
+/// no excursion has a contact point.
 pub fn steepest_contact_angle(geometry: &dyn WheelsetGeometry, side: Side) -> Option<f64> {
-    const STEP: f64 = 1e-5;
-    let mut best: Option<f64> = None;
-    for k in 0..=10_000 {
-        let e = side.sign() * STEP * k as f64;
-        // the flange's table may start only near the clearance; the tread's is continued
-        // past it: the largest angle of either, until neither has a point
-        let angles = [geometry.flange(side, e), Some(geometry.tread(side, e))]
+    const STEP: f64 = 1e-4;
+    const REACH: f64 = 0.1;
+    // the largest angle of the flange and tread points at `u` towards the flange (the flange's
+    // table may start only near the clearance; the tread's is continued past it)
+    let angle = |u: f64| -> Option<f64> {
+        let e = side.sign() * u;
+        [geometry.flange(side, e), Some(geometry.tread(side, e))]
             .into_iter()
             .flatten()
             .filter_map(|r| r.ok().map(|p| p.delta))
             .filter(|d| d.is_finite())
-            .reduce(f64::max);
-        match angles {
-            Some(d) => best = Some(best.map_or(d, |b| b.max(d))),
-            None => break,
+            .reduce(f64::max)
+    };
+    let mut best: Option<(f64, f64)> = None; // (angle, u)
+    let mut last_valid = None;
+    let mut first_invalid = None;
+    let n = (REACH / STEP) as usize;
+    for k in 0..=n {
+        let u = STEP * k as f64;
+        match angle(u) {
+            Some(d) => {
+                last_valid = Some(u);
+                if best.is_none_or(|(b, _)| d > b) {
+                    best = Some((d, u));
+                }
+            }
+            None => {
+                first_invalid = Some(u);
+                break;
+            }
         }
     }
-    best
+    let (mut top, u_best) = best?;
+    // refine around the largest sample
+    for k in -100..=100 {
+        let u = u_best + STEP * 0.01 * k as f64;
+        if u >= 0.0 {
+            if let Some(d) = angle(u) {
+                top = top.max(d);
+            }
+        }
+    }
+    // and at the end of the table
+    if let (Some(mut lo), Some(mut hi)) = (last_valid, first_invalid) {
+        while hi - lo > 1e-9 {
+            let mid = 0.5 * (lo + hi);
+            if angle(mid).is_some() {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        if let Some(d) = angle(lo) {
+            top = top.max(d);
+        }
+    }
+    Some(top)
 }
 
 /// Nadal's flange-climb limit of L/V, `(tan g - mu) / (1 + mu tan g)`, at contact angle `g`
