@@ -796,6 +796,15 @@ fn batch_runs_every_model_on_every_scenario_as_run_does() {
                 .as_f64()
                 .unwrap()
         );
+        // the row's derailment quotient is the largest of the case's wheelsets
+        let q = alone["wheelsets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w["maxima"]["nadal_ratio"].as_f64().unwrap())
+            .fold(0.0, f64::max);
+        assert_eq!(case["nadal_ratio_max"].as_f64().unwrap(), q);
+        assert!(q > 0.0 && q < 1.0, "{model}: derailment quotient {q}");
         let _ = std::fs::remove_dir_all(&alone_dir);
     }
     // --summary-only: the same table, each case folder with its summary and manifest only

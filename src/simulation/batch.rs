@@ -38,6 +38,8 @@ pub struct BatchRow {
     pub t_force_peak: Option<f64>,
     /// Largest L/V of the flanging wheel.
     pub l_over_v_peak: Option<f64>,
+    /// Largest derailment quotient (L/V over Nadal's limit) of any wheel over the run.
+    pub nadal_ratio_max: Option<f64>,
     /// Leading outer wheel contact work: steady, peak.
     pub work_steady: Option<f64>,
     /// Peak leading outer wheel work.
@@ -249,6 +251,11 @@ fn run_case(
         row.force_peak = Some(f.peak);
         row.t_force_peak = Some(f.t_peak);
         row.l_over_v_peak = Some(s.flanging_wheel.l_over_v.peak);
+        row.nadal_ratio_max = s
+            .wheelsets
+            .iter()
+            .map(|w| w.maxima.nadal_ratio)
+            .reduce(f64::max);
         row.work_steady = Some(s.contact_work.leading_outer_wheel.steady_state);
         row.work_peak = Some(s.contact_work.leading_outer_wheel.peak);
         row.vehicle_work_steady = Some(s.contact_work.vehicle.steady_state);
@@ -294,6 +301,7 @@ impl BatchRow {
             force_peak: None,
             t_force_peak: None,
             l_over_v_peak: None,
+            nadal_ratio_max: None,
             work_steady: None,
             work_peak: None,
             vehicle_work_steady: None,
@@ -312,13 +320,14 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
     let mut s = format!(
         "model,scenario,solver,status,settled,force_steady [{fu}],force_peak [{fu}],t_force_peak [s],\
-         l_over_v_peak [1],work_steady [{wu}],work_peak [{wu}],vehicle_work_steady [{wu}],\
+         l_over_v_peak [1],nadal_ratio_max [1],work_steady [{wu}],work_peak [{wu}],\
+         vehicle_work_steady [{wu}],\
          first_flange_contact [s],wall_time [s],folder,message\n"
     );
     let q = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             q(&r.model),
             q(&r.scenario),
             q(&r.solver),
@@ -328,6 +337,7 @@ fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
             opt(r.force_peak, 3),
             opt(r.t_force_peak, 4),
             opt(r.l_over_v_peak, 4),
+            opt(r.nadal_ratio_max, 4),
             opt(r.work_steady, 4),
             opt(r.work_peak, 4),
             opt(r.vehicle_work_steady, 4),
@@ -343,12 +353,12 @@ fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
 fn markdown(rows: &[BatchRow], fu: &str, wu: &str) -> String {
     let mut s = format!(
         "| model | scenario | status | settled | force steady [{fu}] | force peak [{fu}] | \
-         L/V peak | work steady [{wu}] | work peak [{wu}] | flange contact [s] |\n\
-         |---|---|---|---|---:|---:|---:|---:|---:|---:|\n"
+         L/V peak | L/V / Nadal | work steady [{wu}] | work peak [{wu}] | flange contact [s] |\n\
+         |---|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n"
     );
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             stem(Path::new(&r.model)),
             stem(Path::new(&r.scenario)),
             r.status,
@@ -356,6 +366,7 @@ fn markdown(rows: &[BatchRow], fu: &str, wu: &str) -> String {
             opt(r.force_steady, 0),
             opt(r.force_peak, 0),
             opt(r.l_over_v_peak, 3),
+            opt(r.nadal_ratio_max, 3),
             opt(r.work_steady, 1),
             opt(r.work_peak, 1),
             r.first_flange_contact
