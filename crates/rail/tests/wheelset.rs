@@ -226,7 +226,7 @@ fn ida_and_cvode_agree_on_a_free_wheelset() {
 /// excursion reaches the flange clearance (the rail is projected onto the constraint and then
 /// follows the wheelset), and ends when the flange normal force falls to zero; on both wheels.
 #[test]
-#[ignore = "known limitation: an impact of a free wheelset against a massless rail finds no consistent contact mode (two-point gives a negative flange or tread force); the driver stops and names the guard"]
+#[ignore = "known limitation: the impact of a free wheelset against a massless rail unloads its other wheel completely (lift-off, which ends the run; before lift-off was located it found no consistent contact mode); continuous rigid contact cannot follow it"]
 fn flange_contact_is_located_and_released_on_both_wheels() {
     use dycurv_solvers::{Options, Solver, Tolerance};
     let v = 10.0;
