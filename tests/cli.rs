@@ -645,6 +645,38 @@ fn rk4_warns_when_its_step_exceeds_the_linear_stability_bound() {
             );
         }
     }
+    // the batch's --rk4-step-auto gives the same case
+    let lean = scratch("rk4-check-batch");
+    let o = dycurv(&[
+        "batch",
+        model,
+        "--scenarios",
+        scn,
+        "--solver",
+        "rk4",
+        "--rk4-step-auto",
+        "--summary-only",
+        "--out",
+        lean.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let table: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(lean.join("batch.json")).unwrap()).unwrap();
+    assert_eq!(
+        table["cases"][0]["force_peak"].as_f64().unwrap(),
+        f(&summary(&auto), "peak")
+    );
+    let o = dycurv(&[
+        "batch",
+        model,
+        "--scenarios",
+        scn,
+        "--rk4-step-auto",
+        "--out",
+        lean.join("no").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let _ = std::fs::remove_dir_all(&lean);
     // only with RK4, and not together with a given step
     let o = dycurv(&[
         "run",

@@ -430,6 +430,10 @@ pub struct BatchArgs {
     /// and the plots takes most of a case's time). The batch tables are the same.
     #[arg(long)]
     pub summary_only: bool,
+    /// With `--solver rk4`: each case at one fixed step, 0.8 of its linearised car's stability
+    /// bound at the start (as `dycurv run --rk4-step-auto`) instead of the report's 1983 steps.
+    #[arg(long)]
+    pub rk4_step_auto: bool,
 }
 
 /// Entry points of the simulation subcommands (implemented in [`crate::simulation`]).

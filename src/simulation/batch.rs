@@ -70,6 +70,11 @@ fn stem(p: &Path) -> String {
 
 /// Entry point of `dycurv batch`.
 pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
+    if args.rk4_step_auto && args.solver != Some(crate::commands::SolverChoice::Rk4) {
+        return Err(CliError::Usage(
+            "--rk4-step-auto applies to --solver rk4 only".into(),
+        ));
+    }
     let scenarios: Vec<PathBuf> = if args.scenarios.is_empty() {
         vec![PathBuf::from(super::command::DEFAULT_SCENARIO)]
     } else {
@@ -227,7 +232,14 @@ fn run_case(
     let result = (|| -> Result<(), CliError> {
         let scn = case.scenario.clone();
         let solver = choose_solver(&scn, args.solver);
-        let data = simulate(&case.model, scn, solver, None, None, None)?;
+        let data = if args.rk4_step_auto && solver == crate::commands::SolverChoice::Rk4 {
+            let mut prepared = super::prepare(&case.model, scn, solver, None)?;
+            let (h, _) = prepared.stable_rk4_step(super::RK4_AUTO_SAFETY)?;
+            let result = prepared.solve(Some(dycurv_solvers::StepSchedule::Fixed(h)), None)?;
+            prepared.finish(result)?
+        } else {
+            simulate(&case.model, scn, solver, None, None, None)?
+        };
         row.solver = data.result.solver.to_string();
         rd.set_metadata("model", case.model.display().to_string());
         rd.set_metadata("scenario", case.scenario.path.display().to_string());
