@@ -976,7 +976,7 @@ impl Lu4 {
     }
 }
 
-/// Per-wheel output channels, in the order `reactions` writes them (nine per wheel, left wheel
+/// Per-wheel output channels, in the order `reactions` writes them (sixteen per wheel, left wheel
 /// first, then the two net excursions).
 const WHEEL_OUTPUTS: [(&str, Quantity); 16] = [
     ("lateral_force", Quantity::Force),
