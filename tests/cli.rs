@@ -677,29 +677,16 @@ fn rk4_warns_when_its_step_exceeds_the_linear_stability_bound() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
     let _ = std::fs::remove_dir_all(&lean);
-    // only with RK4, and not together with a given step
-    let o = dycurv(&[
-        "run",
-        model,
-        "--solver",
-        "cvode",
-        "--rk4-step-auto",
-        "--out",
-        auto.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
-    let o = dycurv(&[
-        "run",
-        model,
-        "--solver",
-        "rk4",
-        "--rk4-step-auto",
-        "--rk4-step",
-        "0.3ms",
-        "--out",
-        auto.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    // only with RK4, and not together with a given step: usage errors
+    for extra in [
+        &["--solver", "cvode", "--rk4-step-auto"][..],
+        &["--solver", "rk4", "--rk4-step-auto", "--rk4-step", "0.3ms"][..],
+    ] {
+        let mut args = vec!["run", model, "--out", auto.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let o = dycurv(&args);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", text(&o.stderr));
+    }
     for d in [report, fine, cvode, auto] {
         let _ = std::fs::remove_dir_all(d);
     }
