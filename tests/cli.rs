@@ -50,6 +50,17 @@ fn run_edited_scenario(
     (o.status.code(), text(&o.stderr), exists)
 }
 
+/// [`run_edited_scenario`] must be bad input (exit 2) whose message names `file` and each of
+/// `named`, with no output folder written.
+fn assert_bad_scenario(tag: &str, file: &str, edit: impl Fn(&str) -> String, named: &[&str]) {
+    let (code, err, out) = run_edited_scenario(tag, file, edit);
+    assert_eq!(code, Some(2), "{err}");
+    for n in std::iter::once(&file).chain(named) {
+        assert!(err.contains(n), "{n} not named: {err}");
+    }
+    assert!(!out, "{file}: an output folder was written");
+}
+
 #[test]
 fn help_explains_every_subcommand_and_the_exit_codes() {
     let out = dycurv(&["--help"]);
@@ -698,15 +709,17 @@ fn rk4_warns_when_its_step_exceeds_the_linear_stability_bound() {
 fn scenario_with_bad_bdf_order_names_the_field() {
     for bad in ["0", "6"] {
         let file = format!("order-{bad}.ron");
-        let (code, err, out) = run_edited_scenario("max-order", &file, |base| {
-            base.replace(
-                "rtol: 1e-6,",
-                &format!("rtol: 1e-6,\n    max_order: {bad},"),
-            )
-        });
-        assert_eq!(code, Some(2), "{err}");
-        assert!(err.contains(&file) && err.contains("max_order"), "{err}");
-        assert!(!out, "{bad}: an output folder was written");
+        assert_bad_scenario(
+            "max-order",
+            &file,
+            |base| {
+                base.replace(
+                    "rtol: 1e-6,",
+                    &format!("rtol: 1e-6,\n    max_order: {bad},"),
+                )
+            },
+            &["max_order"],
+        );
     }
 }
 
@@ -714,15 +727,12 @@ fn scenario_with_bad_bdf_order_names_the_field() {
 /// `steady_window` seconds) is bad input naming the field, before anything is written.
 #[test]
 fn steady_window_longer_than_the_run_is_bad_input() {
-    let (code, err, out) = run_edited_scenario("long-window", "window.ron", |base| {
-        base.replace("steady_window: 1.0,", "steady_window: 20.0,")
-    });
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("window.ron") && err.contains("steady_window"),
-        "{err}"
+    assert_bad_scenario(
+        "long-window",
+        "window.ron",
+        |base| base.replace("steady_window: 1.0,", "steady_window: 20.0,"),
+        &["steady_window"],
     );
-    assert!(!out, "an output folder was written");
 }
 
 /// A curve entered without a spiral may not step in superelevation (a step in the rails; the
@@ -730,15 +740,12 @@ fn steady_window_longer_than_the_run_is_bad_input() {
 /// exit 2, naming the scenario file and the sections, before any output folder is made.
 #[test]
 fn superelevation_step_without_a_spiral_is_bad_input() {
-    let (code, err, out) = run_edited_scenario("bank-step", "no-spiral.ron", |base| {
-        base.replace("Spiral(length: 150.0, shape: Smooth),", "")
-    });
-    assert_eq!(code, Some(2), "{err}");
-    assert!(
-        err.contains("no-spiral.ron") && err.contains("sections[0] and sections[1]"),
-        "{err}"
+    assert_bad_scenario(
+        "bank-step",
+        "no-spiral.ron",
+        |base| base.replace("Spiral(length: 150.0, shape: Smooth),", ""),
+        &["sections[0] and sections[1]"],
     );
-    assert!(!out, "an output folder was written");
 }
 
 /// `dycurv batch` of `models` on the 5 degree curve into `dir`, two at a time, expecting exit
