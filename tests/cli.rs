@@ -403,6 +403,14 @@ fn run_writes_every_history_column_with_its_unit() {
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(!out.join("INCOMPLETE").exists());
+    for f in [
+        "excursions.png",
+        "flanging_force_and_work.svg",
+        "running_safety.png",
+        "running_safety.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
     let csv = std::fs::read_to_string(out.join("history.csv")).unwrap();
     let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

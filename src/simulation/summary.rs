@@ -675,6 +675,38 @@ pub fn write_outputs_as(
         "flanging wheel force and contact work",
         &fig2,
     )?;
+    // running safety: each wheelset's outer-wheel L/V against its Nadal limit, and its inner
+    // wheel's vertical force (the unloading side in a curve at cant deficiency)
+    let inner_side = if outer > 0.0 { "right" } else { "left" };
+    let outer_index = usize::from(outer <= 0.0);
+    let nadal = run.parts.nadal_limit[outer_index];
+    let mut lv_panel = Panel::new("L/V of each wheelset's outer wheel", "time [s]", "L/V [1]");
+    let mut q_panel = Panel::new(
+        "Vertical force of each wheelset's inner wheel",
+        "time [s]",
+        format!("force [{}]", units.label(Quantity::Force)),
+    );
+    for w in &ws_names {
+        let lv = ch(run, &format!("{w}.contact.{outer_side}.l_over_v"))?;
+        let q = ch(run, &format!("{w}.contact.{inner_side}.vertical_force"))?;
+        lv_panel = lv_panel.series_xy(w.clone(), t, &series(run, |c, _| c[lv]));
+        q_panel = q_panel.series_xy(w.clone(), t, &series(run, |c, _| f(c[q], Quantity::Force)));
+    }
+    if nadal > 0.0 {
+        let ends = [t[0], t[t.len() - 1]];
+        lv_panel = lv_panel.series_xy(format!("Nadal limit {nadal:.2}"), &ends, &[nadal, nadal]);
+    }
+    let mut fig3 = Figure::new("Running safety: L/V and wheel unloading")
+        .panel(lv_panel)
+        .panel(q_panel);
+    for (a, b, l) in &spans {
+        fig3 = fig3.span(*a, *b, l.clone());
+    }
+    dir.write_figure(
+        "running_safety",
+        "outer-wheel L/V against Nadal's limit, inner-wheel vertical force",
+        &fig3,
+    )?;
     Ok(summary)
 }
 
