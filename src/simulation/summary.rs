@@ -294,20 +294,22 @@ pub fn write_outputs_as(
         ch(run, &format!("{ws}.contact.{side}.work"))
     };
     let w_lo = work_of("ws1", outer_side)?;
-    let mut truck_ch = Vec::new();
-    let mut all_ch = Vec::new();
+    // the work channels of each truck's wheels, front first, and last of all wheels
+    let n_trucks = run.vehicle.trucks.len();
+    let mut work_groups: Vec<Vec<usize>> = vec![Vec::new(); n_trucks + 1];
     for (k, w) in ws_names.iter().enumerate() {
         for side in ["left", "right"] {
             let c = work_of(w, side)?;
-            if run.parts.truck_of_wheelset[k] == 0 {
-                truck_ch.push(c);
+            if let Some(g) = work_groups.get_mut(run.parts.truck_of_wheelset[k]) {
+                g.push(c);
             }
-            all_ch.push(c);
+            work_groups[n_trucks].push(c);
         }
     }
+    let group_sum = |g: &[usize], c: &[f64]| g.iter().map(|&i| c[i]).sum::<f64>();
     let work_lo = series(run, |c, _| c[w_lo]);
-    let work_truck = series(run, |c, _| truck_ch.iter().map(|&i| c[i]).sum());
-    let work_veh = series(run, |c, _| all_ch.iter().map(|&i| c[i]).sum());
+    let work_truck = series(run, |c, _| group_sum(&work_groups[0], c));
+    let work_veh = series(run, |c, _| group_sum(&work_groups[n_trucks], c));
     // check settling: over the window the flanging force varies by at most 2 % of its mean,
     // or by 0.5 % of the flanging wheelset's mean wheel load where that is larger (a nearly
     // balanced car has a flanging force of tens of lb, and 2 % of it would ask for a
@@ -547,16 +549,6 @@ pub fn write_outputs_as(
     }
     // contact work per truck (its wheels' sum) and of the vehicle (all wheels)
     let wq = Quantity::WorkPerDistance;
-    let mut work_groups: Vec<Vec<usize>> = vec![Vec::new(); run.vehicle.trucks.len() + 1];
-    for (k, w) in ws_names.iter().enumerate() {
-        for side in ["left", "right"] {
-            let c = work_of(w, side)?;
-            if let Some(g) = work_groups.get_mut(run.parts.truck_of_wheelset[k]) {
-                g.push(c);
-            }
-            work_groups[run.vehicle.trucks.len()].push(c);
-        }
-    }
     for tr in &run.vehicle.trucks {
         cols.push(Column::scaled(
             format!("{}.work", tr.name),
@@ -574,11 +566,7 @@ pub fn write_outputs_as(
         let mut row = vec![ti, run.lead_s(ti)];
         row.extend_from_slice(&run.states[i]);
         row.extend_from_slice(&run.channels[i]);
-        row.extend(
-            work_groups
-                .iter()
-                .map(|g| g.iter().map(|&c| run.channels[i][c]).sum::<f64>()),
-        );
+        row.extend(work_groups.iter().map(|g| group_sum(g, &run.channels[i])));
         hist.push_row(&row).map_err(CliError::Output)?;
     }
     dir.write_csv(
