@@ -24,15 +24,10 @@ fn run(model: &str, solver: SolverChoice) -> (RunData, Summary) {
 /// stability bound at the start (`dycurv run --rk4-step-auto`).
 fn run_rk4_auto(model: &str) -> (f64, Summary) {
     let scn = scenario::load(Path::new(SCENARIO)).expect("scenario");
-    let mut prepared =
-        dycurv::simulation::prepare(Path::new(model), scn, SolverChoice::Rk4, None).unwrap();
-    let (h, _) = prepared
-        .stable_rk4_step(dycurv::simulation::RK4_AUTO_SAFETY)
-        .unwrap();
-    let result = prepared
-        .solve(Some(dycurv_solvers::StepSchedule::Fixed(h)), None)
-        .unwrap();
-    let data = prepared.finish(result).unwrap();
+    let mut h = f64::NAN;
+    let data =
+        dycurv::simulation::simulate_rk4_auto(Path::new(model), scn, None, |step, _| h = step)
+            .unwrap();
     assert!(data.result.error.is_none(), "{model}: RK4 auto failed");
     let name = format!(
         "curve-entry-{}-rk4-auto",

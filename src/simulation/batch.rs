@@ -233,10 +233,7 @@ fn run_case(
         let scn = case.scenario.clone();
         let solver = choose_solver(&scn, args.solver);
         let data = if args.rk4_step_auto && solver == crate::commands::SolverChoice::Rk4 {
-            let mut prepared = super::prepare(&case.model, scn, solver, None)?;
-            let (h, _) = prepared.stable_rk4_step(super::RK4_AUTO_SAFETY)?;
-            let result = prepared.solve(Some(dycurv_solvers::StepSchedule::Fixed(h)), None)?;
-            prepared.finish(result)?
+            super::simulate_rk4_auto(&case.model, scn, None, |_, _| {})?
         } else {
             simulate(&case.model, scn, solver, None, None, None)?
         };

@@ -1,6 +1,6 @@
 //! `dycurv run`: one transient simulation with its summary, time histories and plots.
 
-use super::{choose_solver, prepare, scenario, summary, RK4_AUTO_SAFETY};
+use super::{choose_solver, scenario, simulate, simulate_rk4_auto, summary, RK4_AUTO_SAFETY};
 use crate::commands::RunArgs;
 use crate::error::CliError;
 use crate::output::Progress;
@@ -22,7 +22,7 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
         dycurv_rail::vehicle::load(&args.model).map_err(|e| CliError::Input(Box::new(e)))?;
     let units = args.units.map(UnitSystem::from).unwrap_or(vehicle.units);
     let solver = choose_solver(&scn, args.solver);
-    let mut rk4_schedule = args.rk4_schedule()?;
+    let rk4_schedule = args.rk4_schedule()?;
     if (rk4_schedule.is_some() || args.rk4_step_auto)
         && solver != crate::commands::SolverChoice::Rk4
     {
@@ -38,22 +38,21 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
     dir.set_metadata("units", units.name());
     let mut progress = Progress::new("simulating", scn.def.duration, "s");
     let mut cb = |t: f64| progress.set(t);
-    let mut prepared = prepare(&args.model, scn, solver, None)?;
-    if args.rk4_step_auto {
-        let (h, check) = prepared.stable_rk4_step(RK4_AUTO_SAFETY)?;
-        eprintln!(
-            "RK4 step {:.4} ms: {RK4_AUTO_SAFETY} of the stability bound {:.4} ms at t = 0 \
-             (eigenvalue {:.1} {:+.1}i 1/s, mostly {})",
-            h * 1e3,
-            check.bound_s.unwrap_or(f64::NAN) * 1e3,
-            check.limiting_eigenvalue.map_or(f64::NAN, |e| e[0]),
-            check.limiting_eigenvalue.map_or(f64::NAN, |e| e[1]),
-            check.limiting_state.as_deref().unwrap_or("?")
-        );
-        rk4_schedule = Some(dycurv_solvers::StepSchedule::Fixed(h));
-    }
-    let result = prepared.solve(rk4_schedule, Some(&mut cb))?;
-    let run = prepared.finish(result)?;
+    let run = if args.rk4_step_auto {
+        simulate_rk4_auto(&args.model, scn, Some(&mut cb), |h, check| {
+            eprintln!(
+                "RK4 step {:.4} ms: {RK4_AUTO_SAFETY} of the stability bound {:.4} ms at t = 0 \
+                 (eigenvalue {:.1} {:+.1}i 1/s, mostly {})",
+                h * 1e3,
+                check.bound_s.unwrap_or(f64::NAN) * 1e3,
+                check.limiting_eigenvalue.map_or(f64::NAN, |e| e[0]),
+                check.limiting_eigenvalue.map_or(f64::NAN, |e| e[1]),
+                check.limiting_state.as_deref().unwrap_or("?")
+            )
+        })?
+    } else {
+        simulate(&args.model, scn, solver, rk4_schedule, None, Some(&mut cb))?
+    };
     progress.finish();
     for w in run.rk4_checks.iter().filter_map(|c| c.warning()) {
         eprintln!("warning: {w}");

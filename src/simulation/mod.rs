@@ -423,9 +423,12 @@ impl PreparedRun {
             .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
         let check = check_rk4_step(&mut self.sys, 0.0, &self.x0, &StepSchedule::Fixed(0.0));
         self.check_evals += self.sys.rhs_evals() - before;
-        let check = check?;
+        let mut check = check?;
         match check.bound_s {
-            Some(b) if b.is_finite() && b > 0.0 => Ok((safety * b, check)),
+            Some(b) if b.is_finite() && b > 0.0 => {
+                check.step_s = Some(safety * b);
+                Ok((safety * b, check))
+            }
             _ => Err(CliError::Internal(
                 "--rk4-step-auto: the linearised car at t = 0 has no decaying eigenvalue to \
                  bound the RK4 step; give --rk4-step"
@@ -614,6 +617,22 @@ impl PreparedRun {
             rk4_checks,
         })
     }
+}
+
+/// [`simulate`] with RK4 at one fixed step, [`RK4_AUTO_SAFETY`] of the stability bound of
+/// the car linearised at its initial state ([`PreparedRun::stable_rk4_step`]);
+/// `on_step` is told the step and its check before the run starts.
+pub fn simulate_rk4_auto(
+    vehicle_path: &Path,
+    scn: Scenario,
+    progress: Option<&mut dyn FnMut(f64)>,
+    on_step: impl FnOnce(f64, &Rk4StepCheck),
+) -> Result<RunData, CliError> {
+    let mut run = prepare(vehicle_path, scn, SolverChoice::Rk4, None)?;
+    let (h, check) = run.stable_rk4_step(RK4_AUTO_SAFETY)?;
+    on_step(h, &check);
+    let result = run.solve(Some(StepSchedule::Fixed(h)), progress)?;
+    run.finish(result)
 }
 
 /// Build and run one vehicle on one scenario with one solver.
