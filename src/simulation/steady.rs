@@ -243,7 +243,10 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
                     parameter, last, ..
                 } = &e
                 {
-                    if last.to_string().contains("unloads completely") {
+                    if last
+                        .to_string()
+                        .contains(dycurv_rail::wheel_rail_contact::LIFT_OFF)
+                    {
                         let g = parts.gravity;
                         let phi_d =
                             case.speed * case.speed / (g * case.radius) - case.superelevation;

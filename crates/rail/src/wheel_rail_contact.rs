@@ -186,6 +186,10 @@ pub fn steepest_contact_angle(geometry: &dyn WheelsetGeometry, side: Side) -> Op
     Some(top)
 }
 
+/// The words of every lift-off message (the switching function's name and the error that
+/// ends the run), by which callers recognise a lift-off among failures.
+pub const LIFT_OFF: &str = "unloads completely";
+
 /// Nadal's flange-climb limit of L/V, `(tan g - mu) / (1 + mu tan g)`, at contact angle `g`
 /// (rad) with friction `mu`: a wheel whose L/V exceeds it at that angle climbs. Not positive
 /// where `tan g <= mu` (no limit there).
@@ -1214,7 +1218,7 @@ impl ConstraintElement for WheelRailContact {
                     Guard::ClearanceFromFlange(s) => {
                         format!("{} wheel returns to flange clearance", s.name())
                     }
-                    Guard::Lift(s) => format!("{} wheel unloads completely (lift-off)", s.name()),
+                    Guard::Lift(s) => format!("{} wheel {LIFT_OFF} (lift-off)", s.name()),
                 };
                 ElementSwitch {
                     name,
@@ -1287,10 +1291,10 @@ impl ConstraintElement for WheelRailContact {
                 }
                 Guard::Lift(s) => {
                     return Err(EvalError::Fatal(format!(
-                        "{}: the {} wheel unloads completely (its normal force reaches zero: \
-                         wheel lift, the onset of overturning or derailment); continuous \
-                         wheel/rail contact is an assumption of this model, which cannot follow \
-                         a wheel off its rail",
+                        "{}: the {} wheel {LIFT_OFF} (its normal force reaches zero: wheel \
+                         lift, the onset of overturning or derailment); continuous wheel/rail \
+                         contact is an assumption of this model, which cannot follow a wheel \
+                         off its rail",
                         self.name,
                         s.name(),
                     )));
