@@ -666,23 +666,21 @@ fn rk4_warns_when_its_step_exceeds_the_linear_stability_bound() {
     }
     // the batch's --rk4-step-auto gives the same case
     let lean = scratch("rk4-check-batch");
-    let o = dycurv(&[
-        "batch",
-        model,
-        "--scenarios",
-        scn,
-        "--solver",
-        "rk4",
-        "--rk4-step-auto",
-        "--summary-only",
-        "--out",
-        lean.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-    let table: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(lean.join("batch.json")).unwrap()).unwrap();
+    let cases = batch_cases(
+        &[
+            model,
+            "--scenarios",
+            scn,
+            "--solver",
+            "rk4",
+            "--rk4-step-auto",
+            "--summary-only",
+        ],
+        &lean,
+        0,
+    );
     assert_eq!(
-        table["cases"][0]["force_peak"].as_f64().unwrap(),
+        cases[0]["force_peak"].as_f64().unwrap(),
         f(&summary(&auto), "peak")
     );
     let o = dycurv(&[
@@ -756,24 +754,37 @@ fn superelevation_step_without_a_spiral_is_bad_input() {
     );
 }
 
-/// `dycurv batch` of `models` on the 5 degree curve into `dir`, two at a time, expecting exit
-/// code `code`; the cases of its `batch.json` (asserted to be two).
-fn batch_of_two_on_5_degrees(dir: &Path, models: [&str; 2], code: i32) -> Vec<serde_json::Value> {
-    let out = dycurv(&[
-        "batch",
+/// `dycurv batch` with `args` into `dir`, expecting exit code `code`; the cases of its
+/// `batch.json`.
+fn batch_cases(args: &[&str], dir: &Path, code: i32) -> Vec<serde_json::Value> {
+    let mut all = vec!["batch"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", dir.to_str().unwrap()]);
+    let out = dycurv(&all);
+    assert_eq!(out.status.code(), Some(code), "{}", text(&out.stderr));
+    let table: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("batch.json")).unwrap()).unwrap();
+    table["cases"].as_array().unwrap().clone()
+}
+
+/// `dycurv batch` of `models` on the 5 degree curve into `dir`, two at a time, with `extra`
+/// arguments, expecting exit code `code`; the cases of its `batch.json` (asserted to be two).
+fn batch_of_two_on_5_degrees(
+    dir: &Path,
+    models: [&str; 2],
+    extra: &[&str],
+    code: i32,
+) -> Vec<serde_json::Value> {
+    let mut args = vec![
         models[0],
         models[1],
         "--scenarios",
         "models/scenarios/curve-entry-5deg.ron",
         "--jobs",
         "2",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(code), "{}", text(&out.stderr));
-    let table: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("batch.json")).unwrap()).unwrap();
-    let cases = table["cases"].as_array().unwrap().clone();
+    ];
+    args.extend_from_slice(extra);
+    let cases = batch_cases(&args, dir, code);
     assert_eq!(cases.len(), 2);
     cases
 }
@@ -787,7 +798,7 @@ fn batch_of_two_on_5_degrees(dir: &Path, models: [&str; 2], code: i32) -> Vec<se
 fn batch_runs_every_model_on_every_scenario_as_run_does() {
     let dir = scratch("batch");
     let models = ["models/conventional-new-aar.ron", "models/fsr1-new-aar.ron"];
-    let cases = batch_of_two_on_5_degrees(&dir, models, 0);
+    let cases = batch_of_two_on_5_degrees(&dir, models, &[], 0);
     let csv = std::fs::read_to_string(dir.join("batch.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     assert!(dir.join("batch.md").exists() && dir.join("manifest.json").exists());
@@ -843,20 +854,8 @@ fn batch_runs_every_model_on_every_scenario_as_run_does() {
     }
     // --summary-only: the same table, each case folder with its summary and manifest only
     let lean = scratch("batch-lean");
-    let out = dycurv(&[
-        "batch",
-        models[0],
-        models[1],
-        "--scenarios",
-        "models/scenarios/curve-entry-5deg.ron",
-        "--summary-only",
-        "--out",
-        lean.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-    let table: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(lean.join("batch.json")).unwrap()).unwrap();
-    for (a, b) in table["cases"].as_array().unwrap().iter().zip(&cases) {
+    let lean_cases = batch_of_two_on_5_degrees(&lean, models, &["--summary-only"], 0);
+    for (a, b) in lean_cases.iter().zip(&cases) {
         for k in [
             "force_steady",
             "force_peak",
@@ -920,6 +919,7 @@ fn batch_keeps_going_past_a_failing_case() {
     let cases = batch_of_two_on_5_degrees(
         &dir,
         ["models/conventional-new-aar.ron", "models/fsr1-new-aar.ron"],
+        &[],
         3,
     );
     assert_eq!(cases[0]["status"], "ok");
@@ -961,18 +961,12 @@ fn a_wheel_lifting_off_fails_the_run_and_keeps_its_results() {
     let scn = dir.join("overturning.ron");
     std::fs::write(&scn, fast).unwrap();
     let out = dir.join("out");
-    let o = dycurv(&[
-        "batch",
-        "models/conventional-new-aar.ron",
-        "--scenarios",
-        &format!("models/scenarios/curve-entry-5deg.ron,{}", scn.display()),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
-    let table: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("batch.json")).unwrap()).unwrap();
-    let cases = table["cases"].as_array().unwrap();
+    let scenarios = format!("models/scenarios/curve-entry-5deg.ron,{}", scn.display());
+    let cases = batch_cases(
+        &["models/conventional-new-aar.ron", "--scenarios", &scenarios],
+        &out,
+        3,
+    );
     assert_eq!(cases.len(), 2);
     assert_eq!(cases[0]["status"], "ok");
     assert_eq!(cases[1]["status"], "solver failure", "{}", cases[1]);
