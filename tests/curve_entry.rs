@@ -45,6 +45,29 @@ fn within(value: f64, reference: f64, tol: f64) -> bool {
     ((value - reference) / reference).abs() <= tol
 }
 
+/// `f`'s peak within `peak_tol` and steady value within `steady_tol` of `reference`'s
+/// (relative); `what` names the comparison in the message.
+fn assert_forces_agree(
+    what: &str,
+    f: &dycurv::simulation::summary::SteadyPeak,
+    reference: &dycurv::simulation::summary::SteadyPeak,
+    peak_tol: f64,
+    steady_tol: f64,
+) {
+    assert!(
+        within(f.peak, reference.peak, peak_tol),
+        "{what}: peak {} vs {}",
+        f.peak,
+        reference.peak
+    );
+    assert!(
+        within(f.steady_state, reference.steady_state, steady_tol),
+        "{what}: steady {} vs {}",
+        f.steady_state,
+        reference.steady_state
+    );
+}
+
 /// Report Table 3.3 (new wheels): flanging wheel lateral force, steady state and peak (lb).
 const TABLE_3_3_FORCE: [(&str, f64, f64); 3] = [
     ("models/conventional-new-aar.ron", 4520.0, 5270.0),
@@ -428,21 +451,12 @@ fn conventional_new_aar_settles_with_rk4_below_the_band_bound() {
     );
     assert_eq!(r.steady_state["settled"].as_bool(), Some(true));
     let (_, c) = run("models/conventional-new-aar.ron", SolverChoice::Cvode);
-    let (fr, fc) = (
+    assert_forces_agree(
+        "RK4 auto vs CVODE",
         &r.flanging_wheel.lateral_force,
         &c.flanging_wheel.lateral_force,
-    );
-    assert!(
-        within(fr.peak, fc.peak, 0.002),
-        "{} vs {}",
-        fr.peak,
-        fc.peak
-    );
-    assert!(
-        within(fr.steady_state, fc.steady_state, 0.002),
-        "{} vs {}",
-        fr.steady_state,
-        fc.steady_state
+        0.002,
+        0.002,
     );
 }
 
@@ -518,18 +532,8 @@ fn curvature_study_runs_settle_and_solvers_agree() {
             }
             let (_, c) = &results[0];
             for (name, f) in &results[1..] {
-                assert!(
-                    within(f.peak, c.peak, 0.01),
-                    "{model} {degree} deg: {name} peak {} vs CVODE {}",
-                    f.peak,
-                    c.peak
-                );
-                assert!(
-                    within(f.steady_state, c.steady_state, 0.005),
-                    "{model} {degree} deg: {name} steady {} vs CVODE {}",
-                    f.steady_state,
-                    c.steady_state
-                );
+                let what = format!("{model} {degree} deg: {name} vs CVODE");
+                assert_forces_agree(&what, f, c, 0.01, 0.005);
             }
         }
     }
