@@ -505,10 +505,30 @@ pub struct CoulombDef {
     /// Expose the kinks as switching functions.
     #[serde(default = "yes")]
     pub locate_kinks: bool,
+    /// Which relative rate the friction acts on (default: the exact one).
+    #[serde(default)]
+    pub rate: RelativeRate,
 }
 
 fn yes() -> bool {
     true
+}
+
+/// The relative rate `w` a friction element acts on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RelativeRate {
+    /// The exact relative rate of the two bodies, including the relative turning of their
+    /// stations' path frames (`V (kappa_to - kappa_from)` for a yaw element on a path whose
+    /// curvature differs between the two stations, as in a transition spiral).
+    #[default]
+    Exact,
+    /// The difference of the two bodies' own coordinate rates, each measured in its own
+    /// station frame: the relative turning of the frames is left out. On a path of constant
+    /// curvature, and on straight track, this equals `Exact`; it differs where the curvature
+    /// changes between the two stations. A named approximation (a reading of the DYCURV
+    /// report's centre-plate law, whose text speaks of "truck and carbody yaw rates"), not
+    /// physics: it is offered to reproduce that reading, not as a default.
+    OwnFrames,
 }
 
 /// Built Coulomb element.
@@ -520,6 +540,7 @@ pub struct Coulomb {
     t0: f64,
     k0: f64,
     locate: bool,
+    own_frames: bool,
 }
 
 const BAND: u32 = 0;
@@ -557,11 +578,16 @@ impl Coulomb {
             t0: d.breakaway,
             k0: d.band_slope,
             locate: d.locate_kinks,
+            own_frames: d.rate == RelativeRate::OwnFrames,
         })
     }
 
-    /// Relative rate `w` of `to` with respect to `from`.
+    /// Relative rate `w` of `to` with respect to `from` (see [`RelativeRate`]).
     pub fn rate(&self, ctx: &EvalCtx<'_>) -> f64 {
+        if self.own_frames {
+            let i = self.axis.index();
+            return ctx.bodies[self.to].v[i] - ctx.bodies[self.from].v[i];
+        }
         if self.axis.is_rotation() {
             let (_, wa) = ctx.rotation_in(self.from, self.from);
             let (_, wb) = ctx.rotation_in(self.to, self.from);

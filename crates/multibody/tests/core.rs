@@ -243,6 +243,7 @@ fn coulomb_saturates_and_is_linear_in_band() {
         breakaway: t0,
         band_slope: k0,
         locate_kinks: false,
+        rate: Default::default(),
     })
     .build(&b)
     .unwrap();
@@ -273,6 +274,7 @@ fn coulomb_kinks_are_switching_functions() {
         breakaway: 100.0,
         band_slope: 1e4,
         locate_kinks: true,
+        rate: Default::default(),
     })
     .build(&b)
     .unwrap();
@@ -489,4 +491,75 @@ fn rk4_conserves_energy_to_its_order() {
     let (rs, re) = (s1 / s2, e1 / e2);
     assert!((14.0..18.5).contains(&rs), "state error ratio {rs}");
     assert!((28.0..36.0).contains(&re), "energy error ratio {re}");
+}
+
+/// Yaw friction between two yawing bodies at stations 20 m apart on a spiral whose curvature
+/// grows linearly (`kappa = k1 s / l`), moving at speed `v`, in its linear band: the torque on
+/// `to` is `-k0 w`. With the exact rate, `w` includes the frames' relative turning
+/// `v (kappa_to - kappa_from)`; with `OwnFrames` it is the difference of the two bodies' own
+/// yaw rates alone. On a circular path (constant curvature) the two readings agree.
+#[test]
+fn coulomb_rate_readings_differ_by_the_frames_turning_in_a_spiral() {
+    use dycurv_multibody::elements::RelativeRate;
+    let (k1, l, v, k0, izz) = (1.0 / 175.0, 45.0, 10.0, 1e4, 10.0);
+    let (s_from, s_to) = (5.0, 25.0);
+    let build = |path: Arc<dyn Path>, rate: Option<RelativeRate>| {
+        let mut b = ModelBuilder::new(path, SpeedProfile::Constant(v), s_from);
+        b.add_body(body("a", 1.0, &[Dir::Yaw]));
+        let mut other = body("b", 1.0, &[Dir::Yaw]);
+        other.station = s_to - s_from;
+        b.add_body(other);
+        let Some(rate) = rate else {
+            return MbsSystem::new(b.build().unwrap(), JacobianMode::Dense);
+        };
+        let e = ElementDef::CoulombFriction(CoulombDef {
+            name: "pad".into(),
+            from: "a".into(),
+            to: "b".into(),
+            axis: Dir::Yaw,
+            breakaway: 1e9,
+            band_slope: k0,
+            locate_kinks: false,
+            rate,
+        })
+        .build(&b)
+        .unwrap();
+        b.add_force(e);
+        MbsSystem::new(b.build().unwrap(), JacobianMode::Dense)
+    };
+    let spiral = || -> Arc<dyn Path> {
+        Arc::new(Spiral {
+            k1,
+            l,
+            bank_slope: 0.0,
+        })
+    };
+    let turning = v * k1 * (s_to - s_from) / l;
+    // state [yaw_a, yaw_b, yaw_rate_a, yaw_rate_b]
+    let (wa, wb) = (0.003, -0.001);
+    let x = [0.0, 0.0, wa, wb];
+    // the element's torque: the yaw acceleration with it less that without it (the frames'
+    // own turning puts inertial terms into both), times the yaw inertia (10, `common::body`)
+    let torque_on_b = |path: &dyn Fn() -> Arc<dyn Path>, rate| {
+        let with = rhs(&mut build(path(), Some(rate)), 0.0, &x)[3];
+        let without = rhs(&mut build(path(), None), 0.0, &x)[3];
+        (with - without) * izz
+    };
+    let exact = torque_on_b(&spiral, RelativeRate::Exact);
+    let own = torque_on_b(&spiral, RelativeRate::OwnFrames);
+    assert!(
+        (exact + k0 * (wb - wa + turning)).abs() < 1e-9 * k0 * turning,
+        "exact {exact}, expected {}",
+        -k0 * (wb - wa + turning)
+    );
+    assert!((own + k0 * (wb - wa)).abs() < 1e-9 * k0 * turning, "own {own}");
+    let circle = || -> Arc<dyn Path> {
+        Arc::new(CircularPath {
+            kappa: k1,
+            bank: 0.0,
+        })
+    };
+    let exact = torque_on_b(&circle, RelativeRate::Exact);
+    let own = torque_on_b(&circle, RelativeRate::OwnFrames);
+    assert!((exact - own).abs() < 1e-9 * k0 * turning && (own + k0 * (wb - wa)).abs() < 1e-6);
 }

@@ -220,6 +220,7 @@ fn rich_truck(nonlinear: bool) -> ModelBuilder {
             breakaway: 5e3,
             band_slope: 1e6,
             locate_kinks: true,
+            rate: Default::default(),
         }));
         els.push(ElementDef::TableSpring(TableSpringDef {
             name: "lateral stop".into(),

@@ -30,7 +30,7 @@ use crate::wheel_rail_contact::{
     ConicalGeometry, WheelRailContact, WheelRailParams, WheelsetGeometry,
 };
 use dycurv_multibody::elements::{
-    CombinationTerm, CoulombDef, ElementDef, LinearCombinationDef, SpringDamperDef,
+    CombinationTerm, CoulombDef, ElementDef, LinearCombinationDef, RelativeRate, SpringDamperDef,
 };
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{
@@ -234,6 +234,11 @@ pub enum SecondaryYawDef {
         breakaway: f64,
         /// Band slope `k_o` (torque per rad/s).
         band_slope: f64,
+        /// The relative yaw rate the friction acts on: `Exact` (default) or `OwnFrames`
+        /// (truck and carbody yaw rates each relative to its own track frame, the reading of
+        /// the report's text; see [`RelativeRate`]).
+        #[serde(default)]
+        rate: RelativeRate,
     },
     /// No yaw restraint.
     Free,
@@ -852,6 +857,7 @@ pub fn build(
             SecondaryYawDef::Friction {
                 breakaway,
                 band_slope,
+                rate,
             } => elements.push(ElementDef::CoulombFriction(CoulombDef {
                 name: format!("{tn}.centre_plate"),
                 from: "carbody".into(),
@@ -864,6 +870,7 @@ pub fn build(
                     Quantity::RotationalDamping,
                 )?,
                 locate_kinks: opts.locate_friction_kinks,
+                rate,
             })),
             SecondaryYawDef::Free => {}
         }
