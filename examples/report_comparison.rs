@@ -2,7 +2,9 @@
 //! flange-contact times of sections 3.2 to 3.4): runs the three new-wheel baseline cars with
 //! CVODE on the baseline scenario and prints a Markdown table; then a second one with the
 //! settled front-truck wheelsets and the rear truck's first flange contact, against the values
-//! the report's text states (sections 3.2 to 3.4; its figures are lost).
+//! the report's text states (sections 3.2 to 3.4; its figures are lost); then a third one
+//! with the centre-plate friction on each body's own track-frame yaw rate (`rate: OwnFrames`,
+//! the reading of the report's words; not the baseline) against the exact relative rate.
 //!
 //! ```sh
 //! cargo run --release --example report_comparison
@@ -42,6 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("forced-steered FSR I", [0.079, 0.079, 0.324, 0.223, 2.500]),
     ];
     let mut second = Vec::new();
+    let mut third = Vec::new();
     println!("| truck | quantity | report | dycurv | difference |");
     println!("|---|---|---:|---:|---:|");
     for ((model, label, rep), (_, txt)) in cars.into_iter().zip(text) {
@@ -120,6 +123,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             txt[4],
             rear - txt[4]
         ));
+        let own = own_frames_variant(Path::new(model))?;
+        let scn = scenario::load(Path::new("models/scenarios/curve-entry-10deg.ron"))?;
+        let data = simulate(&own, scn, SolverChoice::Cvode, None, None, None)?;
+        let o = write_run_folder(
+            &data,
+            UnitSystem::Us,
+            &own.with_extension("out"),
+            "report_comparison",
+            model,
+        )?;
+        let o_first = o.first_flange_contact("ws1").unwrap_or(f64::INFINITY);
+        let o_rear = o.first_flange_contact("ws3").unwrap_or(f64::INFINITY);
+        third.push(format!(
+            "| {label} | {:.3} / {:.3} | {first:.3} / {rear:.3} | {o_first:.3} / {o_rear:.3} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} |",
+            rep[4],
+            txt[4],
+            f.peak,
+            o.flanging_wheel.lateral_force.peak,
+            f.steady_state,
+            o.flanging_wheel.lateral_force.steady_state,
+            w.steady_state,
+            o.contact_work.leading_outer_wheel.steady_state,
+        ));
     }
     println!();
     println!("| truck | quantity | report (text) | dycurv | difference |");
@@ -127,5 +153,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for row in second {
         println!("{row}");
     }
+    println!();
+    println!("| truck | first flange contact, front / rear truck (s): report | exact rate | own-frame rates | peak force (lb): exact / own | steady force (lb) | steady work (ft-lb/ft) |");
+    println!("|---|---|---|---|---|---|---|");
+    for row in third {
+        println!("{row}");
+    }
     Ok(())
+}
+
+/// A copy of a baseline model in the temporary directory whose centre-plate friction acts on
+/// the own-frame rates (`rate: OwnFrames`); its profile path made absolute.
+fn own_frames_variant(model: &Path) -> Result<std::path::PathBuf, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(model)?;
+    let dir = std::fs::canonicalize(model.parent().unwrap_or(Path::new(".")))?;
+    let profiles = dir.join("..").join("profiles");
+    let variant = text
+        .replace("band_slope: 1.0e7)", "band_slope: 1.0e7, rate: OwnFrames)")
+        .replace(
+            "Spec(\"../profiles/",
+            &format!("Spec(\"{}/", profiles.display()),
+        );
+    if variant == text || !variant.contains("rate: OwnFrames") {
+        return Err(format!("{}: no centre-plate friction to vary", model.display()).into());
+    }
+    let out = std::env::temp_dir().join(format!(
+        "dycurv-comparison-own-frames-{}.ron",
+        model.file_stem().unwrap_or_default().to_string_lossy()
+    ));
+    std::fs::write(&out, variant)?;
+    Ok(out)
 }

@@ -562,3 +562,68 @@ fn a_window_without_samples_to_judge_by_is_not_settled() {
     let s = common::summarise(&data, "short-window");
     assert_eq!(s.steady_state["settled"].as_bool(), Some(false));
 }
+
+/// The front truck's centre-plate friction acts on the truck's yaw rate relative to the
+/// carbody. With the exact rate that is the two bodies' yaw rates in their own track frames
+/// plus the turning of the track between the truck and the carbody centre,
+/// `V (kappa(s_truck) - kappa(s_carbody))`, which in the spiral is most of it; with
+/// `rate: OwnFrames` (the reading of the report's words) the turning is left out. Either way
+/// the torque opposes the rate it sees and is `T_o` outside the band.
+#[test]
+fn centre_plate_friction_sees_the_track_turning_between_truck_and_carbody() {
+    use dycurv_multibody::Path as _;
+    let model = "models/conventional-new-aar.ron";
+    let text = std::fs::read_to_string(model).unwrap();
+    let profiles = std::fs::canonicalize("profiles").unwrap();
+    let own = Path::new(env!("CARGO_TARGET_TMPDIR")).join("conventional-own-frame-rates.ron");
+    let variant = text
+        .replace("band_slope: 1.0e7)", "band_slope: 1.0e7, rate: OwnFrames)")
+        .replace(
+            "Spec(\"../profiles/",
+            &format!("Spec(\"{}/", profiles.display()),
+        );
+    assert!(variant.contains("rate: OwnFrames"));
+    std::fs::write(&own, variant).unwrap();
+    for (file, exact) in [(model, true), (own.to_str().unwrap(), false)] {
+        let data = common::simulate_file(file, Path::new(SCENARIO), SolverChoice::Cvode);
+        let ch = |n: &str| data.channel(n).unwrap();
+        let st = |n: &str| data.state(n).unwrap();
+        let (rate, torque) = (
+            ch("truck1.centre_plate.rate"),
+            ch("truck1.centre_plate.friction"),
+        );
+        let (truck, body) = (st("truck1.yaw_dot"), st("carbody.yaw_dot"));
+        let truck_station = 0.5 * (data.wheelset_stations[0] + data.wheelset_stations[1]);
+        let v = data.scenario.speed;
+        let t_o = 7500.0
+            * dycurv_multibody::units::UnitSystem::Us
+                .factor_to_si(dycurv_multibody::units::Quantity::Moment);
+        let (mut turning_max, mut saturated) = (0.0_f64, 0);
+        for (k, &t) in data.times.iter().enumerate() {
+            let s = data.s0 + v * t;
+            let turning = v * (data.track.curvature(s + truck_station) - data.track.curvature(s));
+            turning_max = turning_max.max(turning.abs());
+            let own_rates = data.states[k][truck] - data.states[k][body];
+            let expect = own_rates + if exact { turning } else { 0.0 };
+            let (w, f) = (data.channels[k][rate], data.channels[k][torque]);
+            assert!(
+                (w - expect).abs() <= 1e-9 * (1.0 + expect.abs()),
+                "{file} t {t}: rate {w} vs {expect}"
+            );
+            assert!(
+                f * w >= 0.0,
+                "{file} t {t}: torque {f} does not oppose rate {w}"
+            );
+            // the band's half-width T_o / k_o = 7500 / 1e7 rad/s, in any unit system
+            if w.abs() > 1.5 * 7500.0 / 1e7 {
+                saturated += 1;
+                assert!((f.abs() - t_o).abs() < 1e-6 * t_o, "{file} t {t}: {f} N m");
+            }
+        }
+        // the spiral turns the track between the truck and the carbody by about 0.02 rad/s
+        assert!(
+            turning_max > 0.015 && saturated > 100,
+            "{turning_max} {saturated}"
+        );
+    }
+}

@@ -552,7 +552,10 @@ fn coulomb_rate_readings_differ_by_the_frames_turning_in_a_spiral() {
         "exact {exact}, expected {}",
         -k0 * (wb - wa + turning)
     );
-    assert!((own + k0 * (wb - wa)).abs() < 1e-9 * k0 * turning, "own {own}");
+    assert!(
+        (own + k0 * (wb - wa)).abs() < 1e-9 * k0 * turning,
+        "own {own}"
+    );
     let circle = || -> Arc<dyn Path> {
         Arc::new(CircularPath {
             kappa: k1,
