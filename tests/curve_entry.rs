@@ -573,17 +573,11 @@ fn a_window_without_samples_to_judge_by_is_not_settled() {
 fn centre_plate_friction_sees_the_track_turning_between_truck_and_carbody() {
     use dycurv_multibody::Path as _;
     let model = "models/conventional-new-aar.ron";
-    let text = std::fs::read_to_string(model).unwrap();
-    let profiles = std::fs::canonicalize("profiles").unwrap();
-    let own = Path::new(env!("CARGO_TARGET_TMPDIR")).join("conventional-own-frame-rates.ron");
-    let variant = text
-        .replace("band_slope: 1.0e7)", "band_slope: 1.0e7, rate: OwnFrames)")
-        .replace(
-            "Spec(\"../profiles/",
-            &format!("Spec(\"{}/", profiles.display()),
-        );
-    assert!(variant.contains("rate: OwnFrames"));
-    std::fs::write(&own, variant).unwrap();
+    let own = common::model_variant(
+        model,
+        "conventional-own-frame-rates",
+        &[("band_slope: 1.0e7)", "band_slope: 1.0e7, rate: OwnFrames)")],
+    );
     for (file, exact) in [(model, true), (own.to_str().unwrap(), false)] {
         let data = common::simulate_file(file, Path::new(SCENARIO), SolverChoice::Cvode);
         let ch = |n: &str| data.channel(n).unwrap();
@@ -626,4 +620,58 @@ fn centre_plate_friction_sees_the_track_turning_between_truck_and_carbody() {
             "{turning_max} {saturated}"
         );
     }
+}
+
+/// A compliant flange contact (Hertz's law in series with the rail; 0.004 in approach at
+/// 15 000 lb, about 0.1 mm at 67 kN) approaches the report's rigid contact, which is its limit
+/// of infinite contact stiffness: in series with the rail's 1e7 lb/ft the Hertz spring (about
+/// 6e7 lb/ft laterally at the settled flange load) softens the flange by some 15 %, which moves
+/// the settled wheelset out by the flange's overlap (a few thousandths of an inch) and changes
+/// the flanging force, its work and the first contact by far less. Checked: settled force and
+/// work within 0.5 %, the peak within 1 %, the first contact within 1 ms, the overlap of the
+/// leading wheelset between 0.01 mm and 0.01 in; CVODE.
+#[test]
+fn compliant_flange_contact_approaches_the_rigid_one() {
+    let model = "models/conventional-new-aar.ron";
+    let hertz = common::model_variant(
+        model,
+        "conventional-hertz-flange",
+        &[(
+            "mu_flange: 0.3,",
+            "mu_flange: 0.3, flange_contact: Hertz(load: 15000.0, approach: 3.333e-4),",
+        )],
+    );
+    let (_, rigid) = run(model, SolverChoice::Cvode);
+    let (data, compliant) = run(hertz.to_str().unwrap(), SolverChoice::Cvode);
+    assert_eq!(compliant.steady_state["settled"].as_bool(), Some(true));
+    assert_forces_agree(
+        "compliant vs rigid flange",
+        &compliant.flanging_wheel.lateral_force,
+        &rigid.flanging_wheel.lateral_force,
+        0.01,
+        0.005,
+    );
+    let (wc, wr) = (
+        &compliant.contact_work.leading_outer_wheel,
+        &rigid.contact_work.leading_outer_wheel,
+    );
+    assert!(
+        within(wc.steady_state, wr.steady_state, 0.005),
+        "{wc:?} {wr:?}"
+    );
+    let (tc, tr) = (
+        first_lead_flange_contact(&compliant),
+        first_lead_flange_contact(&rigid),
+    );
+    assert!((tc - tr).abs() < 1e-3, "first contact {tc} vs {tr}");
+    // the settled leading wheelset overlaps its flange's rail by a little
+    let clearance = data.parts.flange_clearance.expect("flange clearance");
+    let net = data.channel("ws1.contact.left.net_excursion").unwrap();
+    let overlap = data.channels.last().unwrap()[net] - clearance;
+    // Hertz: some 8000 lb on the flange at 63 degrees gives an approach of about 0.07 mm
+    let inch = 0.0254;
+    assert!(
+        overlap > 1e-5 && overlap < 0.01 * inch,
+        "overlap {overlap} m"
+    );
 }

@@ -53,6 +53,7 @@ pub fn conical_contact(
         rail_damping: 1e6,
         drive_torque: 0.0,
         load_scale: n,
+        flange_hertz: None,
     }
 }
 
@@ -94,4 +95,23 @@ pub fn summarise(
         name,
     )
     .expect("outputs")
+}
+
+/// A variant of the shipped model file `model` written under the test target's temporary
+/// directory as `name.ron`: each `(from, to)` text edit applied (each must match), the
+/// profile paths made absolute so that the copy loads from there.
+pub fn model_variant(model: &str, name: &str, edits: &[(&str, &str)]) -> std::path::PathBuf {
+    let mut text = std::fs::read_to_string(model).expect("model file");
+    for (from, to) in edits {
+        assert!(text.contains(from), "{model}: no `{from}` to edit");
+        text = text.replace(from, to);
+    }
+    let profiles = std::fs::canonicalize("profiles").expect("profiles folder");
+    let text = text.replace(
+        "Spec(\"../profiles/",
+        &format!("Spec(\"{}/", profiles.display()),
+    );
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}.ron"));
+    std::fs::write(&path, text).expect("variant file");
+    path
 }

@@ -153,6 +153,27 @@ pub struct ContactDef {
     pub mu_tread: f64,
     /// Friction at the flange.
     pub mu_flange: f64,
+    /// Rigid (the report's, default) or compliant flange contact.
+    #[serde(default)]
+    pub flange_contact: FlangeContactDef,
+}
+
+/// How the flange meets its rail.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub enum FlangeContactDef {
+    /// Rigid contact (report A-56): in two-point contact the flanging rail follows the
+    /// wheelset at the flange clearance and its equation gives the flange force.
+    #[default]
+    Rigid,
+    /// Compliant contact: the flange force follows Hertz's law `N = K d^{3/2}` from the
+    /// normal approach `d` of the wheel's overlap beyond the flange clearance, in series with
+    /// the rail's spring and damper; `K = load / approach^{3/2}` from one point of the law.
+    Hertz {
+        /// A normal force of the law.
+        load: f64,
+        /// The normal approach at that force.
+        approach: f64,
+    },
 }
 
 /// A wheelset type.
@@ -948,6 +969,22 @@ pub fn build(
         rail_damping: c.pos("rails.damping", def.rails.damping, Quantity::Damping)?,
         drive_torque: c.v("wheelset.drive_torque", w.drive_torque, Quantity::Moment)?,
         load_scale: total_weight / (2.0 * wheelsets.len() as f64),
+        flange_hertz: match cd.flange_contact {
+            FlangeContactDef::Rigid => None,
+            FlangeContactDef::Hertz { load, approach } => {
+                let n = c.pos(
+                    "wheelset.contact.flange_contact.load",
+                    load,
+                    Quantity::Force,
+                )?;
+                let d = c.pos(
+                    "wheelset.contact.flange_contact.approach",
+                    approach,
+                    Quantity::Length,
+                )?;
+                Some(n / d.powf(1.5))
+            }
+        },
     };
     let mut contacts = Vec::new();
     for (k, &wi) in wheelsets.iter().enumerate() {

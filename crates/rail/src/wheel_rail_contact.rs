@@ -12,7 +12,9 @@
 //! - solves them from the wheelset's vertical and roll equilibrium (A-55), plus, for a wheel in
 //!   two-point contact, the flanging rail's equation with the rail following the wheelset
 //!   `y_w - y_rail = y_fc` (A-56, A-64, A-66) — inside the right-hand side in the ODE form, as
-//!   unknowns of the DAE in the IDA form; both forms use the same residual function;
+//!   unknowns of the DAE in the IDA form; both forms use the same residual function; or, with
+//!   a compliant flange ([`WheelRailParams::flange_hertz`]), takes the flange force from
+//!   Hertz's law of the overlap beyond the clearance, the rail keeping its own equation;
 //! - computes creepages in vector form (A-28..A-35), creep forces with a pluggable creep law
 //!   (A-22..A-27), and the contact-patch work (A-36);
 //! - exposes the contact-mode changes as switching functions: flange contact begins when the
@@ -221,6 +223,27 @@ pub struct WheelRailParams {
     pub drive_torque: f64,
     /// Typical normal force (N), for tolerances.
     pub load_scale: f64,
+    /// Flange contact: `None` rigid (the report's: in two-point contact the flanging rail
+    /// follows the wheelset, `y_w - y_rail = y_fc`, and the rail equation gives the flange
+    /// force), or `Some(K)` compliant with Hertz's law `N = K d^{3/2}` (`K` in N/m^1.5; see
+    /// [`hertz_flange_force`]), the rail then keeping its own equation.
+    pub flange_hertz: Option<f64>,
+}
+
+/// Normal force (N) of a compliant flange contact whose net excursion is `p` (m) beyond the
+/// flange clearance, at flange contact angle `delta`: Hertz's law `N = K d^{3/2}` on the
+/// normal approach `d = p sin(delta)`. Named approximation, first order in the overlap: the
+/// approach is the lateral overlap projected on the contact normal, and the flange patch
+/// keeps the contact point, angle and rolling radius it has at the clearance (the overlap of
+/// a loaded flange is some 0.1 mm; the rigid profiles' contact, were the wheelset to climb by
+/// as much, would move along a conformal throat several times further than the overlap's
+/// rotation of the contact normal, `p cos(delta) / (R_wheel - R_rail)`, moves it).
+/// For `p < 0` the law is continued as `-K |d|^{3/2}` (odd, C1 at zero), so that an
+/// event-locating solver finds the flange gap opening as the zero of `p`: the mode
+/// changes there, and no tension is ever carried beyond it.
+pub fn hertz_flange_force(k: f64, p: f64, delta: f64) -> f64 {
+    let d = p * delta.sin().abs();
+    k * d.signum() * d.abs().powf(1.5)
 }
 
 /// Contact state of one wheel.
@@ -280,6 +303,9 @@ enum Guard {
     /// The wheel's only contact patch unloads (single-point tread or flange-only contact):
     /// lift-off, which ends the run (continuous contact is a modelling assumption).
     Lift(Side),
+    /// Compliant flange contact: the net excursion returns to the flange clearance (the
+    /// flange's normal approach, and its force, fall to zero).
+    FlangeOpens(Side),
 }
 
 /// The wheel/rail contact element of one wheelset.
@@ -309,6 +335,9 @@ struct Patch {
     rho: Vector3<f64>,
     /// Creepages (independent of the normal force, so formed once per evaluation).
     xi: Creepages,
+    /// Normal force given by the state (a compliant flange patch), not an unknown of the
+    /// equilibrium equations.
+    given: Option<f64>,
 }
 
 /// A patch slot before [`WheelRailContact::patches`] fills it.
@@ -327,6 +356,7 @@ const PATCH_NONE: Patch = Patch {
         xi_y: 0.0,
         xi_sp: 0.0,
     },
+    given: None,
 };
 
 /// Per-patch results: the contact force on the wheel (track frame) and the patch-frame creep
@@ -407,7 +437,11 @@ impl WheelRailContact {
                     n += 1;
                 }
                 WheelMode::TwoPoint => {
-                    g[n] = Guard::FlangeLoad(side);
+                    g[n] = if self.p.flange_hertz.is_some() {
+                        Guard::FlangeOpens(side)
+                    } else {
+                        Guard::FlangeLoad(side)
+                    };
                     g[n + 1] = Guard::TreadLoad(side);
                     n += 2;
                 }
@@ -489,8 +523,15 @@ impl WheelRailContact {
                 out[k].flange = flange;
                 continue;
             }
+            // a compliant flange's contact point, angle and radius are those at the clearance
+            // (first order in its overlap, as its approach; see `hertz_flange_force`)
+            let clearance = self.p.geometry.flange_clearance(side).unwrap_or(0.0);
+            let e_flange = match self.p.flange_hertz {
+                Some(_) => side.sign() * clearance,
+                None => e,
+            };
             let g = if flange {
-                match self.p.geometry.flange(side, e) {
+                match self.p.geometry.flange(side, e_flange) {
                     Some(r) => r.map_err(Self::lookup_err)?,
                     None => {
                         return Err(EvalError::Fatal(format!(
@@ -519,6 +560,13 @@ impl WheelRailContact {
                 xi_y: v_rel.dot(&frame.lateral) * inv_v,
                 xi_sp: w_abs.dot(&frame.normal) * inv_v,
             };
+            // a compliant flange's normal force follows from its overlap beyond the clearance
+            let given = match (flange, self.p.flange_hertz) {
+                (true, Some(kh)) => {
+                    Some(hertz_flange_force(kh, side.sign() * e - clearance, g.delta))
+                }
+                _ => None,
+            };
             out[k] = Patch {
                 active,
                 side,
@@ -526,6 +574,7 @@ impl WheelRailContact {
                 frame,
                 rho,
                 xi,
+                given,
             };
         }
         Ok(())
@@ -567,6 +616,8 @@ impl WheelRailContact {
             let i = if p.side == Side::Left { 0 } else { 1 };
             slots[k] = if !p.active {
                 Slot::Inactive
+            } else if p.given.is_some() {
+                Slot::Given
             } else if p.flange && two[i] {
                 Slot::Rail(i)
             } else {
@@ -612,6 +663,7 @@ impl WheelRailContact {
                 Slot::Rail(i) => {
                     (self.p.rail_damping * vy + self.p.rail_stiffness * own[i] + fy[i]) * inv
                 }
+                Slot::Given => (n[k] - patches[k].given.unwrap_or(0.0)) * inv,
                 Slot::Zero => 0.0,
             };
         }
@@ -644,7 +696,9 @@ impl WheelRailContact {
         let share = w / n_active.max(1) as f64;
         for k in 0..4 {
             if patches[k].active {
-                n[k] = share / patches[k].frame.normal.z.max(0.2);
+                n[k] = patches[k]
+                    .given
+                    .unwrap_or(share / patches[k].frame.normal.z.max(0.2));
             }
         }
         n
@@ -712,6 +766,7 @@ impl WheelRailContact {
                     Slot::VerticalForce => dfz,
                     Slot::RollMoment => dmx,
                     Slot::Rail(s) if s == side => dfy,
+                    Slot::Given if i == c => inv,
                     _ => 0.0,
                 };
             }
@@ -864,10 +919,18 @@ impl WheelRailContact {
         out: &mut [PatchOut; 4],
     ) -> Result<(), EvalError> {
         let warm = previous.len() == 4
-            && (0..4).all(|k| !patches[k].active || (previous[k].is_finite() && previous[k] > 0.0));
+            && (0..4).all(|k| {
+                !patches[k].active
+                    || patches[k].given.is_some()
+                    || (previous[k].is_finite() && previous[k] > 0.0)
+            });
         if warm {
             for k in 0..4 {
-                n[k] = if patches[k].active { previous[k] } else { 0.0 };
+                n[k] = match patches[k].given {
+                    _ if !patches[k].active => 0.0,
+                    Some(g) => g,
+                    None => previous[k],
+                };
             }
             if self.newton(ctx, mode, own, patches, loads, n, out).is_ok() {
                 return Ok(());
@@ -889,6 +952,8 @@ enum Slot {
     RollMoment,
     /// Rail equation of the two-point wheel (0 left, 1 right).
     Rail(usize),
+    /// The normal force given by the state (compliant flange): `N = N_given`.
+    Given,
     /// No equation left (cannot occur for the modes here; the system is then singular).
     Zero,
 }
@@ -1044,7 +1109,11 @@ impl ConstraintElement for WheelRailContact {
             .map_err(Self::lookup_err)?;
         // rate of the mean excursion: a flanging rail in two-point contact moves with the
         // wheelset; the other rails' velocities are neglected (named above)
-        let held = usize::from(ml == WheelMode::TwoPoint) + usize::from(mr == WheelMode::TwoPoint);
+        let held = if self.p.flange_hertz.is_some() {
+            0
+        } else {
+            usize::from(ml == WheelMode::TwoPoint) + usize::from(mr == WheelMode::TwoPoint)
+        };
         let rate = ctx.bodies[self.body].v[1] * (1.0 - 0.5 * held as f64);
         out_q[0] = z;
         out_q[1] = phi;
@@ -1103,7 +1172,7 @@ impl ConstraintElement for WheelRailContact {
         l.spin += my;
         let (ml, mr) = wheel_modes(mode);
         for (i, m) in [ml, mr].into_iter().enumerate() {
-            own_deriv[i] = if m == WheelMode::TwoPoint {
+            own_deriv[i] = if m == WheelMode::TwoPoint && self.p.flange_hertz.is_none() {
                 b.v[1]
             } else {
                 (rail_force[i] - self.p.rail_stiffness * own[i]) / self.p.rail_damping
@@ -1118,7 +1187,7 @@ impl ConstraintElement for WheelRailContact {
                         self.p.geometry.flange_clearance(s).unwrap_or(f64::INFINITY)
                             - if s == Side::Left { el } else { -er }
                     }
-                    Guard::ClearanceFromFlange(s) => {
+                    Guard::ClearanceFromFlange(s) | Guard::FlangeOpens(s) => {
                         (if s == Side::Left { el } else { -er })
                             - self.p.geometry.flange_clearance(s).unwrap_or(0.0)
                     }
@@ -1193,12 +1262,18 @@ impl ConstraintElement for WheelRailContact {
     /// `e = y_fc` only to rounding, which may fall on either side.
     fn initial_mode(&self, ctx: &EvalCtx<'_>, own: &[f64]) -> u32 {
         let (el, er) = self.excursions(ctx, own);
+        // a compliant flange's force is continuous at the clearance: no tolerance needed
+        let tol = if self.p.flange_hertz.is_some() {
+            0.0
+        } else {
+            INITIAL_MODE_TOLERANCE
+        };
         let l = match self.p.geometry.flange_clearance(Side::Left) {
-            Some(c) if el >= c - INITIAL_MODE_TOLERANCE => WheelMode::TwoPoint,
+            Some(c) if el >= c - tol => WheelMode::TwoPoint,
             _ => WheelMode::Tread,
         };
         let r = match self.p.geometry.flange_clearance(Side::Right) {
-            Some(c) if -er >= c - INITIAL_MODE_TOLERANCE => WheelMode::TwoPoint,
+            Some(c) if -er >= c - tol => WheelMode::TwoPoint,
             _ => WheelMode::Tread,
         };
         pack(l, r)
@@ -1218,6 +1293,11 @@ impl ConstraintElement for WheelRailContact {
                     Guard::ClearanceFromFlange(s) => {
                         format!("{} wheel returns to flange clearance", s.name())
                     }
+                    Guard::FlangeOpens(s) => format!(
+                        "{} flange normal force falls to zero (compliant flange: the net \
+                         excursion returns to the clearance)",
+                        s.name()
+                    ),
                     Guard::Lift(s) => format!("{} wheel {LIFT_OFF} (lift-off)", s.name()),
                 };
                 ElementSwitch {
@@ -1244,6 +1324,31 @@ impl ConstraintElement for WheelRailContact {
         for &f in fired {
             let Some(g) = guards.get(f) else { continue };
             match *g {
+                Guard::Clearance(s) if self.p.flange_hertz.is_some() => {
+                    // compliant flange: its force grows from zero with the overlap, the rail
+                    // keeps its own equation; no projection
+                    if s == Side::Left {
+                        ml = WheelMode::TwoPoint
+                    } else {
+                        mr = WheelMode::TwoPoint
+                    }
+                }
+                Guard::FlangeOpens(s) => {
+                    if s == Side::Left {
+                        ml = WheelMode::Tread
+                    } else {
+                        mr = WheelMode::Tread
+                    }
+                }
+                Guard::TreadLoad(s) if self.p.flange_hertz.is_some() => {
+                    return Err(EvalError::Fatal(format!(
+                        "{}: the {} wheel's tread unloads in two-point contact (the start of \
+                         flange climb); the compliant flange contact does not follow a wheel \
+                         running on its flange alone (the rigid one does)",
+                        self.name,
+                        s.name(),
+                    )));
+                }
                 Guard::Clearance(s) | Guard::ClearanceFromFlange(s) => {
                     let c = self.p.geometry.flange_clearance(s).unwrap_or(0.0);
                     let i = if s == Side::Left { 0 } else { 1 };

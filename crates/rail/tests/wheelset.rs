@@ -11,6 +11,17 @@ const R0: f64 = 0.46;
 const A: f64 = 0.75;
 
 fn free_wheelset(v: f64, lambda: f64, flange: Option<(f64, f64, f64, f64)>) -> Model {
+    wheelset_with_flange_law(v, lambda, flange, None)
+}
+
+/// [`free_wheelset`] with the flange contact rigid (`hertz` None) or compliant (Hertz
+/// constant, N/m^1.5).
+fn wheelset_with_flange_law(
+    v: f64,
+    lambda: f64,
+    flange: Option<(f64, f64, f64, f64)>,
+    hertz: Option<f64>,
+) -> Model {
     let mut b = ModelBuilder::new(Arc::new(StraightPath), SpeedProfile::Constant(v), 0.0);
     let ws = b.add_body(BodyDef {
         name: "ws".into(),
@@ -40,6 +51,7 @@ fn free_wheelset(v: f64, lambda: f64, flange: Option<(f64, f64, f64, f64)>) -> M
         rail_damping: 1e5,
         drive_torque: 0.0,
         load_scale: 7500.0,
+        flange_hertz: hertz,
     };
     b.add_constraint(Box::new(WheelRailContact::new("ws.contact", ws, params)));
     b.build().unwrap()
@@ -181,6 +193,15 @@ fn dae_residual_vanishes_at_ode_solution() {
     let mut sys = MbsSystem::new(m, JacobianMode::Dense);
     let (y, yp) = dycurv_multibody::consistent_dae_start(&mut sys, 0.0, &x).unwrap();
     assert_dae_residual_below(&mut sys, &y, &yp, 1e-9, "consistent start");
+    // and with a compliant flange in two-point contact (left wheel 0.05 mm beyond the
+    // clearance): the flange force is then given by the overlap, not an unknown of the rail
+    let mut m = wheelset_with_flange_law(10.0, 0.05, Some((0.008, 1.2, 0.015, 0.025)), Some(1e11));
+    let x = vec![0.00805, 0.002, 0.01, -0.02, 10.0 / R0 + 0.05, 0.0, -2e-5];
+    m.init_modes(0.0, &x).unwrap();
+    assert!(m.mode_label().contains("L2pt"), "{}", m.mode_label());
+    let mut sys = MbsSystem::new(m, JacobianMode::Dense);
+    let (y, yp) = dycurv_multibody::consistent_dae_start(&mut sys, 0.0, &x).unwrap();
+    assert_dae_residual_below(&mut sys, &y, &yp, 1e-9, "compliant two-point start");
 }
 
 /// Every entry of the DAE residual of `sys` at `(0, y, yp)` is below `tol`.
@@ -226,7 +247,7 @@ fn ida_and_cvode_agree_on_a_free_wheelset() {
 /// excursion reaches the flange clearance (the rail is projected onto the constraint and then
 /// follows the wheelset), and ends when the flange normal force falls to zero; on both wheels.
 #[test]
-#[ignore = "known limitation: the impact of a free wheelset against a massless rail unloads its other wheel completely (lift-off, which ends the run; before lift-off was located it found no consistent contact mode); continuous rigid contact cannot follow it"]
+#[ignore = "known limitation: this impact (0.1 m/s into the flange, no car on the wheelset) unloads the other wheel completely, with rigid as with compliant flange contact (lift-off, which ends the run: continuous contact cannot follow it); a milder impact is checked in compliant_flange_impact_is_followed_and_released_on_both_wheels"]
 fn flange_contact_is_located_and_released_on_both_wheels() {
     use dycurv_solvers::{Options, Solver, Tolerance};
     let v = 10.0;
@@ -457,5 +478,94 @@ fn nadal_limit_and_steepest_contact_angle() {
     assert_eq!(
         steepest_contact_angle(&cone, Side::Left),
         Some(0.05_f64.atan())
+    );
+}
+
+/// The same impact with a compliant flange (Hertz's law in series with the rail's spring and
+/// damper; `K` = 1e11 N/m^1.5, 0.05 mm approach at 11 kN): the paradox of rigid contact on a
+/// massless rail is gone. The run goes to its end; flange contact begins where the net
+/// excursion reaches the clearance, with no projection of the rail, and ends where it returns
+/// to it; between the two the flange force is Hertz's law of the overlap,
+/// `K ((e - y_fc) sin delta)^{3/2}`; and the rebound reaches the right flange.
+#[test]
+fn compliant_flange_impact_is_followed_and_released_on_both_wheels() {
+    use dycurv_solvers::{Options, Solver, Tolerance};
+    let (v, yfc, delta, k) = (10.0, 0.008, 1.2, 1e11);
+    let mut m = wheelset_with_flange_law(v, 0.05, Some((yfc, delta, 0.015, 0.025)), Some(k));
+    let x = vec![0.0, 0.004, 0.0, 0.0, v / R0, 0.0, 0.0];
+    m.init_modes(0.0, &x).unwrap();
+    let n_left = m
+        .output_channels()
+        .iter()
+        .position(|c| c.name == "ws.contact.left.normal_flange")
+        .unwrap();
+    let mut sys = MbsSystem::new(m, JacobianMode::Dense);
+    let o = Options {
+        t_end: 1.5,
+        rtol: 1e-7,
+        atol: Tolerance::Scalar(1e-9),
+        output_interval: Some(0.001),
+        ..Options::default()
+    };
+    let r = Solver::CvodeBdf.simulate_ode(&mut sys, 0.0, &x, &o, None);
+    assert!(
+        r.error.is_none(),
+        "{:?}",
+        r.error.as_ref().map(|e| e.to_string())
+    );
+    let names: Vec<&str> = r
+        .events
+        .iter()
+        .flat_map(|e| e.guards.iter().map(|g| g.name.as_str()))
+        .collect();
+    let find = |what: &str| {
+        r.events
+            .iter()
+            .position(|e| e.guards.iter().any(|g| g.name.contains(what)))
+            .unwrap_or_else(|| panic!("no event {what}: {names:?}"))
+    };
+    let (hit, release) = (
+        find("left wheel reaches flange clearance"),
+        find("left flange normal force falls to zero"),
+    );
+    assert!(release > hit, "{names:?}");
+    for &i in &[hit, release] {
+        let e = &r.events[i];
+        let net = e.state_after[0] - e.state_after[5];
+        assert!(
+            (net - yfc).abs() < 1e-9,
+            "net excursion at event {i}: {net}"
+        );
+        // no projection: the state is continuous
+        assert_eq!(e.state_before, e.state_after);
+    }
+    // in contact, the flange force is Hertz's law of the overlap
+    let (t0, t1) = (r.events[hit].t, r.events[release].t);
+    let mut peak = 0.0_f64;
+    let mut alg = vec![0.0; sys.model().n_alg()];
+    let mut out = vec![0.0; sys.model().output_channels().len()];
+    for (t, s) in r.trajectory.iter() {
+        if t > t0 + 1e-6 && t < t1 - 1e-6 {
+            let d = (s[0] - s[5] - yfc) * delta.sin();
+            assert!(d > 0.0, "t {t}: overlap {d}");
+            let expect = k * d.powf(1.5);
+            // the contact mode at this state (two-point: the overlap is positive)
+            sys.model_mut().init_modes(t, s).unwrap();
+            evaluate(sys.model_mut(), s, &mut alg, Some(&mut out));
+            assert!(
+                (out[n_left] - expect).abs() <= 1e-9 * expect + 1e-6,
+                "t {t}: flange force {} vs {expect}",
+                out[n_left]
+            );
+            peak = peak.max(expect);
+        }
+    }
+    // a real impact: the flange force exceeds the wheel's static load (7.4 kN)
+    assert!(peak > 7.4e3, "peak flange force {peak} N");
+    assert!(
+        names
+            .iter()
+            .any(|n| n.contains("right wheel reaches flange clearance")),
+        "{names:?}"
     );
 }
