@@ -1033,3 +1033,114 @@ fn a_wheel_lifting_off_fails_the_run_and_keeps_its_results() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `dycurv run --set PATH=VALUE` is the model file with that number edited: the same summary
+/// as a copy of the file with the value written into it (the profile path made absolute), and
+/// the override recorded. Doubling the primary longitudinal stiffness stiffens the truck in
+/// yaw, so its wheelsets steer less and the flanging force rises (the rigid-truck limit of
+/// curving). `dycurv batch --vary` runs every combination, first variation slowest, with the
+/// values in its table; a path the model does not have is bad input naming it, before
+/// anything is written.
+#[test]
+fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
+    let dir = scratch("set-vary");
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = "models/conventional-new-aar.ron";
+    let summary = |args: &[&str], out: &str| -> serde_json::Value {
+        let out = dir.join(out);
+        let mut all = vec!["run"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&[
+            "--scenario",
+            "models/scenarios/curve-entry-5deg.ron",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let o = dycurv(&all);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+    let force = |s: &serde_json::Value| {
+        s["flanging_wheel"]["lateral_force"]["steady_state"]
+            .as_f64()
+            .unwrap()
+    };
+    let base = summary(&[model], "base");
+    let set = summary(&[model, "--set", "truck.primary.kx=270000"], "set");
+    // the same change written into a copy of the file
+    let profiles = std::fs::canonicalize("profiles").unwrap();
+    let edited = std::fs::read_to_string(model)
+        .unwrap()
+        .replace("kx: 135000.0", "kx: 270000.0")
+        .replace(
+            "Spec(\"../profiles/",
+            &format!("Spec(\"{}/", profiles.display()),
+        );
+    let file = dir.join("stiff.ron");
+    std::fs::write(&file, edited).unwrap();
+    let from_file = summary(&[file.to_str().unwrap()], "file");
+    assert_eq!(set["flanging_wheel"], from_file["flanging_wheel"]);
+    assert_eq!(set["contact_work"], from_file["contact_work"]);
+    assert_eq!(
+        set["vehicle_overrides"],
+        serde_json::json!(["truck.primary.kx=270000"])
+    );
+    assert_eq!(base["vehicle_overrides"], serde_json::json!([]));
+    assert!(
+        force(&set) > 1.02 * force(&base),
+        "{} vs {}",
+        force(&set),
+        force(&base)
+    );
+    // batch: 2 x 2 combinations, the first --vary slowest
+    let cases = batch_cases(
+        &[
+            model,
+            "--scenarios",
+            "models/scenarios/curve-entry-5deg.ron",
+            "--summary-only",
+            "--vary",
+            "truck.primary.kx=135000,270000",
+            "--vary",
+            "wheelset.contact.mu_flange=0.3,0.4",
+        ],
+        &dir.join("batch"),
+        0,
+    );
+    let params: Vec<&str> = cases
+        .iter()
+        .map(|c| c["parameters"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        params,
+        [
+            "truck.primary.kx=135000; wheelset.contact.mu_flange=0.3",
+            "truck.primary.kx=135000; wheelset.contact.mu_flange=0.4",
+            "truck.primary.kx=270000; wheelset.contact.mu_flange=0.3",
+            "truck.primary.kx=270000; wheelset.contact.mu_flange=0.4",
+        ]
+    );
+    let f = |c: &serde_json::Value| c["force_steady"].as_f64().unwrap();
+    assert_eq!(f(&cases[0]), force(&base));
+    assert_eq!(f(&cases[2]), force(&set));
+    // a field the model does not have: bad input naming it, nothing written
+    let out = dir.join("bad");
+    let o = dycurv(&[
+        "batch",
+        model,
+        "--vary",
+        "truck.primary.kz=1,2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("truck.primary.kz") && err.contains("`kx`"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let o = dycurv(&["run", model, "--set", "truck.primary.kx=1,2"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -215,6 +215,13 @@ pub struct RunArgs {
     /// state.
     #[arg(long)]
     pub rk4_step_auto: bool,
+    /// Change one number of the vehicle definition for this run, `PATH=VALUE` (repeatable):
+    /// `PATH` is the field's dotted path as `models/README.md` names it, through enums and by
+    /// list index or name (`truck.primary.kx`, `wheelset.contact.mu_flange`,
+    /// `truck.secondary.yaw.breakaway`, `trucks.truck1.station`), `VALUE` a number in the model
+    /// file's units. Recorded in the run's manifest and summary.
+    #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
+    pub set: Vec<crate::simulation::overrides::Override>,
 }
 
 impl RunArgs {
@@ -434,6 +441,14 @@ pub struct BatchArgs {
     /// bound at the start (as `dycurv run --rk4-step-auto`) instead of the report's 1983 steps.
     #[arg(long)]
     pub rk4_step_auto: bool,
+    /// Vary one number of the vehicle definitions, `PATH=V1,V2,...` (repeatable; the field
+    /// paths as for `dycurv run --set`, values in each model file's units): every model runs
+    /// on every scenario at every combination of the values, the first `--vary` varying
+    /// slowest; the batch tables gain a `parameters` column. E.g. `--vary
+    /// truck.primary.kx=67500,135000,270000 --vary wheelset.contact.mu_flange=0.2,0.3,0.4`
+    /// (9 cases per model and scenario).
+    #[arg(long, value_name = "PATH=V1,V2,...", value_parser = crate::simulation::overrides::parse_variation)]
+    pub vary: Vec<crate::simulation::overrides::Variation>,
 }
 
 /// Entry points of the simulation subcommands (implemented in [`crate::simulation`]).

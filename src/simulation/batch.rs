@@ -24,6 +24,9 @@ pub struct BatchRow {
     pub model: String,
     /// Scenario file.
     pub scenario: String,
+    /// The case's changes to the model's numbers (`--vary`), `PATH=VALUE; ...` in the model
+    /// file's units; empty without `--vary`.
+    pub parameters: String,
     /// Solver used.
     pub solver: String,
     /// `ok`, or `solver failure` / `error` with `message`.
@@ -62,6 +65,17 @@ struct Case {
     folder: String,
 }
 
+impl Case {
+    fn parameters(&self) -> String {
+        self.scenario
+            .vehicle_overrides
+            .iter()
+            .map(|o| o.to_string())
+            .collect::<Vec<_>>()
+            .join("; ")
+    }
+}
+
 fn stem(p: &Path) -> String {
     p.file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -92,6 +106,18 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
         .iter()
         .map(|s| scenario::load(s))
         .collect::<Result<_, _>>()?;
+    // every combination of the --vary values, checked on every model before anything runs:
+    // the paths resolve and the changed models build (a bad value is bad input, as in a file)
+    let combos = super::overrides::combinations(&args.vary);
+    if !args.vary.is_empty() {
+        for m in &args.models {
+            for combo in &combos {
+                let mut scn = scenarios[0].clone();
+                scn.vehicle_overrides = combo.clone();
+                super::build_vehicle(m, &scn, true)?;
+            }
+        }
+    }
     let units = args
         .units
         .map(UnitSystem::from)
@@ -99,18 +125,32 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
     let mut cases = Vec::new();
     for m in &args.models {
         for s in &scenarios {
-            let base = format!("{}--{}", stem(m), stem(&s.path));
-            let mut folder = base.clone();
-            let mut k = 2;
-            while cases.iter().any(|c: &Case| c.folder == folder) {
-                folder = format!("{base}-{k}");
-                k += 1;
+            for combo in &combos {
+                let mut base = format!("{}--{}", stem(m), stem(&s.path));
+                if !combo.is_empty() {
+                    let tag: Vec<String> = combo
+                        .iter()
+                        .map(|o| {
+                            let field = o.path.rsplit('.').next().unwrap_or(&o.path);
+                            format!("{field}={}", o.value)
+                        })
+                        .collect();
+                    base = format!("{base}--{}", tag.join("_"));
+                }
+                let mut folder = base.clone();
+                let mut k = 2;
+                while cases.iter().any(|c: &Case| c.folder == folder) {
+                    folder = format!("{base}-{k}");
+                    k += 1;
+                }
+                let mut scenario = s.clone();
+                scenario.vehicle_overrides = combo.clone();
+                cases.push(Case {
+                    model: m.clone(),
+                    scenario,
+                    folder,
+                });
             }
-            cases.push(Case {
-                model: m.clone(),
-                scenario: s.clone(),
-                folder,
-            });
         }
     }
     let command = std::env::args().collect::<Vec<_>>().join(" ");
@@ -242,6 +282,9 @@ fn run_case(
         rd.set_metadata("scenario", case.scenario.path.display().to_string());
         rd.set_metadata("units", units.name());
         rd.set_metadata("solver", data.result.solver);
+        if !case.scenario.vehicle_overrides.is_empty() {
+            rd.set_metadata("vehicle_overrides", case.parameters());
+        }
         let outputs = if args.summary_only {
             summary::RunOutputs::SummaryOnly
         } else {
@@ -303,6 +346,7 @@ impl BatchRow {
         BatchRow {
             model: case.model.display().to_string(),
             scenario: case.scenario.path.display().to_string(),
+            parameters: case.parameters(),
             solver: String::new(),
             status: "ok".into(),
             settled: None,
@@ -328,7 +372,7 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 
 fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
     let mut s = format!(
-        "model,scenario,solver,status,settled,force_steady [{fu}],force_peak [{fu}],t_force_peak [s],\
+        "model,scenario,parameters,solver,status,settled,force_steady [{fu}],force_peak [{fu}],t_force_peak [s],\
          l_over_v_peak [1],nadal_ratio_max [1],work_steady [{wu}],work_peak [{wu}],\
          vehicle_work_steady [{wu}],\
          first_flange_contact [s],wall_time [s],folder,message\n"
@@ -336,9 +380,10 @@ fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
     let q = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             q(&r.model),
             q(&r.scenario),
+            q(&r.parameters),
             q(&r.solver),
             r.status,
             r.settled.map(|b| b.to_string()).unwrap_or_default(),
@@ -360,14 +405,26 @@ fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
 }
 
 fn markdown(rows: &[BatchRow], fu: &str, wu: &str) -> String {
+    // a parameters column only when the batch varies parameters
+    let varied = rows.iter().any(|r| !r.parameters.is_empty());
+    let (ph, pr) = if varied {
+        (" parameters |", "---|")
+    } else {
+        ("", "")
+    };
     let mut s = format!(
-        "| model | scenario | status | settled | force steady [{fu}] | force peak [{fu}] | \
+        "| model | scenario |{ph} status | settled | force steady [{fu}] | force peak [{fu}] | \
          L/V peak | L/V / Nadal | work steady [{wu}] | work peak [{wu}] | flange contact [s] |\n\
-         |---|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n"
+         |---|---|{pr}---|---|---:|---:|---:|---:|---:|---:|---:|\n"
     );
     for r in rows {
+        let p = if varied {
+            format!(" {} |", r.parameters)
+        } else {
+            String::new()
+        };
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} |{p} {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             stem(Path::new(&r.model)),
             stem(Path::new(&r.scenario)),
             r.status,

@@ -17,9 +17,12 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
         .scenario
         .clone()
         .unwrap_or_else(|| PathBuf::from(DEFAULT_SCENARIO));
-    let scn = scenario::load(&scn_path)?;
+    let mut scn = scenario::load(&scn_path)?;
     let vehicle =
         dycurv_rail::vehicle::load(&args.model).map_err(|e| CliError::Input(Box::new(e)))?;
+    // the --set paths and numbers are checked before any output folder exists
+    super::overrides::apply(&vehicle, &args.set, &args.model)?;
+    scn.vehicle_overrides = args.set.clone();
     let units = args.units.map(UnitSystem::from).unwrap_or(vehicle.units);
     let solver = choose_solver(&scn, args.solver);
     let rk4_schedule = args.rk4_schedule()?;
@@ -36,6 +39,10 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
     dir.set_metadata("model", args.model.display().to_string());
     dir.set_metadata("scenario", scn_path.display().to_string());
     dir.set_metadata("units", units.name());
+    if !args.set.is_empty() {
+        let set: Vec<String> = args.set.iter().map(|o| o.to_string()).collect();
+        dir.set_metadata("vehicle_overrides", set);
+    }
     let mut progress = Progress::new("simulating", scn.def.duration, "s");
     let mut cb = |t: f64| progress.set(t);
     let run = if args.rk4_step_auto {

@@ -141,6 +141,9 @@ pub struct Summary {
     pub model: String,
     /// Scenario.
     pub scenario: String,
+    /// Changes to the model file's numbers this run was made with (`--set`, `--vary`), as
+    /// `PATH=VALUE` in the model file's units; empty for the file as it is.
+    pub vehicle_overrides: Vec<String>,
     /// The flanging wheel (leading wheelset, outer wheel).
     pub flanging_wheel: FlangingWheel,
     /// Contact work.
@@ -467,6 +470,12 @@ pub fn write_outputs_as(
         }),
         model: model_path.into(),
         scenario: run.scenario.path.display().to_string(),
+        vehicle_overrides: run
+            .scenario
+            .vehicle_overrides
+            .iter()
+            .map(|o| o.to_string())
+            .collect(),
         flanging_wheel: FlangingWheel {
             lateral_force: sp(steady_peak(t, &lat, from), Quantity::Force),
             l_over_v: steady_peak(t, &lv, from),

@@ -1,0 +1,239 @@
+//! Parameter changes of a vehicle definition from the command line: `dycurv run --set
+//! PATH=VALUE` and `dycurv batch --vary PATH=V1,V2,...`.
+//!
+//! `PATH` names a number of the model file by its field names, joined by dots, as the model
+//! file reference (`models/README.md`) spells them: `truck.primary.kx`,
+//! `wheelset.contact.mu_flange`, `rails.stiffness`, `carbody.weight`. An enum's fields are
+//! reached through it (`truck.secondary.yaw.breakaway`, the variant in use being implied), a
+//! list's entries by index or by their `name` (`trucks.truck1.station` or `trucks.0.station`),
+//! a fixed-size array's by index (`truck.steering.g.0` for `G1`). The value is in the model
+//! file's unit system, as the number it replaces; the changed definition goes through the same
+//! checks as the file (a negative mass is refused naming the field).
+
+use crate::error::CliError;
+use dycurv_rail::vehicle::VehicleDef;
+use serde_json::Value;
+use std::path::Path;
+
+/// One number of the model definition set to a value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// Dotted path of the field (see the module documentation).
+    pub path: String,
+    /// Its new value, in the model file's units.
+    pub value: f64,
+}
+
+impl std::fmt::Display for Override {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}={}", self.path, self.value)
+    }
+}
+
+/// A field of the model definition with the values a batch runs it at.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variation {
+    /// Dotted path of the field.
+    pub path: String,
+    /// Its values, in the model file's units.
+    pub values: Vec<f64>,
+}
+
+/// Parse `PATH=V1,V2,...` (one value or more).
+pub fn parse_variation(s: &str) -> Result<Variation, String> {
+    let (path, values) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}`: expected PATH=VALUE[,VALUE...]"))?;
+    let path = path.trim();
+    if path.is_empty() || path.split('.').any(str::is_empty) {
+        return Err(format!("`{s}`: the field path `{path}` has an empty part"));
+    }
+    let values = values
+        .split(',')
+        .map(|v| {
+            let v = v.trim();
+            match v.parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(x),
+                _ => Err(format!("`{s}`: `{v}` is not a finite number")),
+            }
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Variation {
+        path: path.to_string(),
+        values,
+    })
+}
+
+/// Parse `PATH=VALUE` (exactly one value).
+pub fn parse_override(s: &str) -> Result<Override, String> {
+    let v = parse_variation(s)?;
+    match v.values[..] {
+        [value] => Ok(Override {
+            path: v.path,
+            value,
+        }),
+        _ => Err(format!(
+            "`{s}`: one value expected (a list of values is `dycurv batch --vary`)"
+        )),
+    }
+}
+
+/// Every combination of the variations' values (the first variation varying slowest), each
+/// as the list of overrides it makes; one empty combination when there are no variations.
+pub fn combinations(variations: &[Variation]) -> Vec<Vec<Override>> {
+    let mut out: Vec<Vec<Override>> = vec![Vec::new()];
+    for v in variations {
+        out = out
+            .into_iter()
+            .flat_map(|c| {
+                v.values.iter().map(move |&value| {
+                    let mut c = c.clone();
+                    c.push(Override {
+                        path: v.path.clone(),
+                        value,
+                    });
+                    c
+                })
+            })
+            .collect();
+    }
+    out
+}
+
+/// `def` with `overrides` applied, in order. Errors name the model file and the field.
+pub fn apply(
+    def: &VehicleDef,
+    overrides: &[Override],
+    model: &Path,
+) -> Result<VehicleDef, CliError> {
+    if overrides.is_empty() {
+        return Ok(def.clone());
+    }
+    let err = |field: &str, message: String| CliError::Model {
+        path: Some(model.to_path_buf()),
+        line: None,
+        field: field.to_string(),
+        message,
+    };
+    let mut tree = serde_json::to_value(def)
+        .map_err(|e| CliError::Internal(format!("vehicle definition as a tree: {e}")))?;
+    for o in overrides {
+        let slot = locate(&mut tree, &o.path).map_err(|m| err(&o.path, m))?;
+        let number = serde_json::Number::from_f64(o.value)
+            .ok_or_else(|| err(&o.path, format!("{} is not a finite number", o.value)))?;
+        *slot = Value::Number(number);
+    }
+    serde_json::from_value(tree).map_err(|e| {
+        let list: Vec<String> = overrides.iter().map(|o| o.to_string()).collect();
+        err(
+            &list.join(", "),
+            format!("the changed definition does not read back: {e}"),
+        )
+    })
+}
+
+/// The number at `path` in the definition's tree, or why there is none.
+fn locate<'a>(tree: &'a mut Value, path: &str) -> Result<&'a mut Value, String> {
+    let mut here = tree;
+    let mut walked: Vec<&str> = Vec::new();
+    for part in path.split('.') {
+        here = step(here, part).map_err(|m| {
+            let at = if walked.is_empty() {
+                "the vehicle".to_string()
+            } else {
+                format!("`{}`", walked.join("."))
+            };
+            format!("no `{part}` in {at}: {m}")
+        })?;
+        walked.push(part);
+    }
+    match here {
+        Value::Number(_) => Ok(here),
+        other => Err(format!(
+            "`{path}` is {}, not a number",
+            match other {
+                Value::Object(_) => "a group of fields",
+                Value::Array(_) => "a list",
+                Value::String(_) => "a text",
+                Value::Bool(_) => "a yes/no value",
+                _ => "empty",
+            }
+        )),
+    }
+}
+
+/// One step down the tree: a field, an enum's fields, or a list entry by index or name.
+fn step<'a>(here: &'a mut Value, part: &str) -> Result<&'a mut Value, String> {
+    match here {
+        Value::Object(map) => {
+            let keys = format!(
+                "it has {}",
+                map.keys()
+                    .map(|k| format!("`{k}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            // an enum in use (`Friction { .. }`): its fields stand for it
+            let variant = !map.contains_key(part)
+                && map.len() == 1
+                && map
+                    .keys()
+                    .next()
+                    .is_some_and(|k| k.starts_with(|c: char| c.is_ascii_uppercase()))
+                && map.values().next().is_some_and(Value::is_object);
+            if variant {
+                let inner = map.values_mut().next().expect("one entry");
+                return step(inner, part);
+            }
+            map.get_mut(part).ok_or(keys)
+        }
+        Value::Array(items) => {
+            let n = items.len();
+            if let Ok(i) = part.parse::<usize>() {
+                return items
+                    .get_mut(i)
+                    .ok_or_else(|| format!("the list has {n} entries, counted from 0"));
+            }
+            let named: Vec<String> = items
+                .iter()
+                .filter_map(|v| v.get("name").and_then(Value::as_str).map(String::from))
+                .collect();
+            items
+                .iter_mut()
+                .find(|v| v.get("name").and_then(Value::as_str) == Some(part))
+                .ok_or_else(|| {
+                    if named.is_empty() {
+                        format!("the list has {n} entries, counted from 0")
+                    } else {
+                        format!("the list's entries are {}", named.join(", "))
+                    }
+                })
+        }
+        _ => Err("it is a value, not a group of fields".into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variations_parse_and_combine() {
+        let a = parse_variation("truck.primary.kx=1e5, 2e5").unwrap();
+        assert_eq!(a.path, "truck.primary.kx");
+        assert_eq!(a.values, vec![1e5, 2e5]);
+        let b = parse_variation("wheelset.contact.mu_flange=0.2,0.3,0.4").unwrap();
+        let c = combinations(&[a, b]);
+        assert_eq!(c.len(), 6);
+        assert_eq!(c[0][0].value, 1e5);
+        assert_eq!(c[0][1].value, 0.2);
+        assert_eq!(c[5][0].value, 2e5);
+        assert_eq!(c[5][1].value, 0.4);
+        assert_eq!(combinations(&[]), vec![Vec::<Override>::new()]);
+        for bad in ["kx", "=1", "a..b=1", "a=x", "a=1,,2", "a=inf"] {
+            assert!(parse_variation(bad).is_err(), "{bad}");
+        }
+        assert!(parse_override("a.b=1,2").is_err());
+        assert_eq!(parse_override("a.b=-3").unwrap().value, -3.0);
+    }
+}
