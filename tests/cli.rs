@@ -1142,5 +1142,35 @@ fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
     assert!(!out.exists());
     let o = dycurv(&["run", model, "--set", "truck.primary.kx=1,2"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    // dycurv steady takes --set too: its equilibrium (zero centre-plate torque) is the settled
+    // run's, with the change recorded in its manifest
+    let out = dir.join("steady");
+    let o = dycurv(&[
+        "steady",
+        model,
+        "--degree",
+        "5",
+        "--speed",
+        "60ft/s",
+        "--superelevation",
+        "6.19",
+        "--set",
+        "truck.primary.kx=270000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let steady: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let steady_force = steady["flanging_wheel"]["lateral_force"]["steady_state"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{steady}"));
+    assert!(
+        (steady_force - force(&set)).abs() < 0.01 * force(&set),
+        "steady {steady_force} vs settled {}",
+        force(&set)
+    );
+    let manifest = std::fs::read_to_string(out.join("manifest.json")).unwrap();
+    assert!(manifest.contains("truck.primary.kx=270000"), "{manifest}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -423,7 +423,7 @@ fn dycurv_critical_speed(
 ) -> f64 {
     use dycurv::simulation::stability::{least_stable, modes_at};
     let zeta = |v: f64| {
-        let r = modes_at(std::path::Path::new(model), v, plate).unwrap();
+        let r = modes_at(std::path::Path::new(model), v, plate, &[]).unwrap();
         least_stable(&r.modes).unwrap().damping_ratio
     };
     let (mut lo, mut hi) = (lo, hi);
@@ -512,7 +512,7 @@ fn hunting_limit_cycle_dies_out_at_or_below_the_linear_critical_speed() {
         180.0 * MPH,
         CentrePlateLinear::Band,
     );
-    let nl = nonlinear_critical_speed(model, 180.0 * MPH, 100.0 * MPH, 1.0).unwrap();
+    let nl = nonlinear_critical_speed(model, 180.0 * MPH, 100.0 * MPH, 1.0, &[]).unwrap();
     assert!(
         nl.limit_cycle_amplitude > 1e-3,
         "a limit cycle should form above the linear critical speed: {} m",

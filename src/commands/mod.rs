@@ -361,6 +361,10 @@ pub struct SteadyArgs {
     /// Centre-plate (secondary yaw) torque: `zero` or `breakaway` (`T_o` acting).
     #[arg(long, value_enum, default_value = "zero")]
     pub centre_plate: CentrePlateArg,
+    /// Change one number of the vehicle definition, `PATH=VALUE` (repeatable), as for
+    /// `dycurv run --set`.
+    #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
+    pub set: Vec<crate::simulation::overrides::Override>,
 }
 
 /// Arguments of `dycurv stability`: linearised hunting stability (eigenvalues) on tangent
@@ -394,6 +398,10 @@ pub struct StabilityArgs {
     /// unless suffixed; default 0.5 m/s^2.
     #[arg(long, value_name = "A", requires = "nonlinear")]
     pub deceleration: Option<Measure>,
+    /// Change one number of the vehicle definition, `PATH=VALUE` (repeatable), as for
+    /// `dycurv run --set`.
+    #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
+    pub set: Vec<crate::simulation::overrides::Override>,
 }
 
 /// Arguments of `dycurv geometry`: the wheel/rail contact-geometry preprocessor.

@@ -282,9 +282,7 @@ fn run_case(
         rd.set_metadata("scenario", case.scenario.path.display().to_string());
         rd.set_metadata("units", units.name());
         rd.set_metadata("solver", data.result.solver);
-        if !case.scenario.vehicle_overrides.is_empty() {
-            rd.set_metadata("vehicle_overrides", case.parameters());
-        }
+        super::overrides::record(&mut rd, &case.scenario.vehicle_overrides);
         let outputs = if args.summary_only {
             summary::RunOutputs::SummaryOnly
         } else {

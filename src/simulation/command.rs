@@ -39,10 +39,7 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
     dir.set_metadata("model", args.model.display().to_string());
     dir.set_metadata("scenario", scn_path.display().to_string());
     dir.set_metadata("units", units.name());
-    if !args.set.is_empty() {
-        let set: Vec<String> = args.set.iter().map(|o| o.to_string()).collect();
-        dir.set_metadata("vehicle_overrides", set);
-    }
+    super::overrides::record(&mut dir, &args.set);
     let mut progress = Progress::new("simulating", scn.def.duration, "s");
     let mut cb = |t: f64| progress.set(t);
     let run = if args.rk4_step_auto {

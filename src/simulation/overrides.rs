@@ -100,6 +100,14 @@ pub fn combinations(variations: &[Variation]) -> Vec<Vec<Override>> {
     out
 }
 
+/// Record `overrides` (if any) in an output folder's manifest as `vehicle_overrides`.
+pub fn record(dir: &mut crate::output::RunDir, overrides: &[Override]) {
+    if !overrides.is_empty() {
+        let set: Vec<String> = overrides.iter().map(|o| o.to_string()).collect();
+        dir.set_metadata("vehicle_overrides", set);
+    }
+}
+
 /// `def` with `overrides` applied, in order. Errors name the model file and the field.
 pub fn apply(
     def: &VehicleDef,

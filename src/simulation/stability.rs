@@ -35,6 +35,7 @@
 //! listing. The least-damped mode of a speed is the oscillatory mode of smallest damping ratio;
 //! a warning is printed when a mode outside that set has the largest real part.
 
+use super::overrides::Override;
 use super::{input_err, ode_tolerances};
 use crate::commands::{CentrePlateLinear, StabilityArgs};
 use crate::error::CliError;
@@ -126,8 +127,10 @@ fn tangent_vehicle(
     speed: SpeedProfile,
     s0: f64,
     free_centre_plates: bool,
+    overrides: &[Override],
 ) -> Result<(dycurv_multibody::Model, vehicle::VehicleParts), CliError> {
-    let mut def = vehicle::load(vehicle_path).map_err(input_err)?;
+    let def = vehicle::load(vehicle_path).map_err(input_err)?;
+    let mut def = super::overrides::apply(&def, overrides, vehicle_path)?;
     if free_centre_plates {
         def.truck.secondary.yaw = SecondaryYawDef::Free;
     }
@@ -200,6 +203,7 @@ pub fn nonlinear_critical_speed(
     start_speed: f64,
     end_speed: f64,
     deceleration: f64,
+    overrides: &[Override],
 ) -> Result<NonlinearRun, CliError> {
     if !(start_speed.is_finite() && end_speed > 0.0 && start_speed > end_speed) {
         return Err(CliError::Usage(format!(
@@ -212,7 +216,7 @@ pub fn nonlinear_critical_speed(
         )));
     }
     let run = |speed: SpeedProfile, s0: f64, x0: Option<Vec<f64>>, t_end: f64| {
-        let (model, parts) = tangent_vehicle(vehicle_path, speed.clone(), s0, false)?;
+        let (model, parts) = tangent_vehicle(vehicle_path, speed.clone(), s0, false, overrides)?;
         let ws1 = parts.wheelsets[0];
         let iy = model
             .q_index(ws1, dycurv_multibody::Dir::Y)
@@ -353,6 +357,7 @@ pub fn modes_at(
     vehicle_path: &Path,
     speed: f64,
     centre_plate: CentrePlateLinear,
+    overrides: &[Override],
 ) -> Result<SpeedModes, CliError> {
     if !(speed.is_finite() && speed > 0.0) {
         return Err(CliError::Usage(format!(
@@ -364,6 +369,7 @@ pub fn modes_at(
         SpeedProfile::Constant(speed),
         START_STATION,
         centre_plate == CentrePlateLinear::Sliding,
+        overrides,
     )?;
     let x0 = vehicle::centred_state(&model, &parts, speed);
     let options = Options {
@@ -412,6 +418,7 @@ fn mode_json(m: &Mode) -> serde_json::Value {
 /// Entry point of `dycurv stability`.
 pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
     let def = vehicle::load(&args.model).map_err(input_err)?;
+    let def = super::overrides::apply(&def, &args.set, &args.model)?;
     let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
     let mut speeds = Vec::with_capacity(args.speeds.len());
     for m in &args.speeds {
@@ -429,12 +436,13 @@ pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let mut dir = RunDir::create(&args.out, command)?;
     dir.set_metadata("model", args.model.display().to_string());
+    super::overrides::record(&mut dir, &args.set);
     dir.set_metadata("units", units.name());
 
     let mut results = Vec::with_capacity(speeds.len());
     for &v in &speeds {
         eprintln!("linearising at {:.1} {}", v / vu.factor_to_si, vu.label);
-        match modes_at(&args.model, v, args.centre_plate) {
+        match modes_at(&args.model, v, args.centre_plate, &args.set) {
             Ok(r) => results.push(r),
             Err(e) => {
                 dir.fail(&e)?;
@@ -497,7 +505,7 @@ pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
             lo / vu.factor_to_si,
             vu.label
         );
-        match nonlinear_critical_speed(&args.model, hi, lo, decel) {
+        match nonlinear_critical_speed(&args.model, hi, lo, decel, &args.set) {
             Ok(r) => Some(r),
             Err(e) => {
                 dir.fail(&e)?;

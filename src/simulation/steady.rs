@@ -60,6 +60,8 @@ pub struct SteadyCase {
     pub bank_axis: BankAxis,
     /// Centre-plate torque assumption.
     pub centre_plate: CentrePlateArg,
+    /// Changes to the vehicle definition (`--set`), in the model file's units.
+    pub vehicle_overrides: Vec<super::overrides::Override>,
 }
 
 /// Per-wheelset steady values (SI, towards the outer rail positive).
@@ -176,6 +178,7 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
         )));
     }
     let def = vehicle::load(vehicle_path).map_err(input_err)?;
+    let def = super::overrides::apply(&def, &case.vehicle_overrides, vehicle_path)?;
     let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
     let opts = BuildOptions {
         locate_friction_kinks: true,
@@ -465,6 +468,8 @@ enum Running {
 /// Entry point of `dycurv steady`.
 pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
     let def = vehicle::load(&args.model).map_err(input_err)?;
+    // the --set paths and numbers are checked before anything runs
+    let def = super::overrides::apply(&def, &args.set, &args.model)?;
     let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
     let mut radii = Vec::new();
     for m in &args.radius {
@@ -537,6 +542,7 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
                     superelevation: e,
                     bank_axis: BankAxis::CentreLine,
                     centre_plate: args.centre_plate,
+                    vehicle_overrides: args.set.clone(),
                 });
                 lines.push((k, j));
             }
@@ -546,6 +552,7 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
     let mut dir = RunDir::create(&args.out, command)?;
     let model = args.model.display().to_string();
     dir.set_metadata("model", model.clone());
+    super::overrides::record(&mut dir, &args.set);
     dir.set_metadata("units", units.name());
     dir.set_metadata(
         "centre_plate",
