@@ -1082,14 +1082,46 @@ fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
     assert_eq!(set["flanging_wheel"], from_file["flanging_wheel"]);
     assert_eq!(set["contact_work"], from_file["contact_work"]);
     assert_eq!(
-        set["vehicle_overrides"],
+        set["overrides"],
         serde_json::json!(["truck.primary.kx=270000"])
     );
-    assert_eq!(base["vehicle_overrides"], serde_json::json!([]));
+    assert_eq!(base["overrides"], serde_json::json!([]));
     assert!(
         force(&set) > 1.02 * force(&base),
         "{} vs {}",
         force(&set),
+        force(&base)
+    );
+    // a scenario number likewise: `scenario.speed` is the scenario file with that speed
+    let scn = std::fs::read_to_string("models/scenarios/curve-entry-5deg.ron").unwrap();
+    assert!(scn.contains("speed: 60.0,"));
+    let fast_file = dir.join("fast.ron");
+    std::fs::write(&fast_file, scn.replace("speed: 60.0,", "speed: 70.0,")).unwrap();
+    let fast = |args: &[&str], out: &str| -> serde_json::Value {
+        let out = dir.join(out);
+        let mut all = vec!["run", model];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let o = dycurv(&all);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+    let by_set = fast(
+        &[
+            "--scenario",
+            "models/scenarios/curve-entry-5deg.ron",
+            "--set",
+            "scenario.speed=70",
+        ],
+        "fast-set",
+    );
+    let by_file = fast(&["--scenario", fast_file.to_str().unwrap()], "fast-file");
+    assert_eq!(by_set["flanging_wheel"], by_file["flanging_wheel"]);
+    // above the 60 ft/s balance speed of the 5 degree curve the flanging force is larger
+    assert!(
+        force(&by_set) > force(&base),
+        "{} vs {}",
+        force(&by_set),
         force(&base)
     );
     // batch: 2 x 2 combinations, the first --vary slowest

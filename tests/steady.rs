@@ -115,7 +115,7 @@ fn solve(model: &str, radius: f64, speed: f64, bank: f64, cp: CentrePlateArg) ->
             superelevation: bank,
             bank_axis: BankAxis::CentreLine,
             centre_plate: cp,
-            vehicle_overrides: vec![],
+            overrides: vec![],
         },
     )
     .unwrap_or_else(|e| panic!("{model}: {e}"))
@@ -515,7 +515,7 @@ fn inner_wheel_lift_ends_the_steady_solution_beyond_the_overturning_limit() {
         superelevation: bank,
         bank_axis: BankAxis::CentreLine,
         centre_plate: CentrePlateArg::Zero,
-        vehicle_overrides: vec![],
+        overrides: vec![],
     };
     // loaded: every wheel's vertical force positive
     let s = solve_case(Path::new(model), &case(0.5 * bound)).unwrap_or_else(|e| panic!("{e}"));

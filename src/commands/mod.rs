@@ -219,7 +219,9 @@ pub struct RunArgs {
     /// `PATH` is the field's dotted path as `models/README.md` names it, through enums and by
     /// list index or name (`truck.primary.kx`, `wheelset.contact.mu_flange`,
     /// `truck.secondary.yaw.breakaway`, `trucks.truck1.station`), `VALUE` a number in the model
-    /// file's units. Recorded in the run's manifest and summary.
+    /// file's units; a path starting `scenario.` changes the scenario file's number instead
+    /// (`scenario.speed`, `scenario.duration`, `scenario.track.sections.1.length`), in its
+    /// units. Recorded in the run's manifest and summary (`overrides`).
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
     pub set: Vec<crate::simulation::overrides::Override>,
 }
@@ -452,7 +454,8 @@ pub struct BatchArgs {
     /// Vary one number of the vehicle definitions, `PATH=V1,V2,...` (repeatable; the field
     /// paths as for `dycurv run --set`, values in each model file's units): every model runs
     /// on every scenario at every combination of the values, the first `--vary` varying
-    /// slowest; the batch tables gain a `parameters` column. E.g. `--vary
+    /// slowest; the batch tables gain a `parameters` column. `scenario.` paths vary every
+    /// scenario's numbers (`scenario.speed=30,45,60`). E.g. `--vary
     /// truck.primary.kx=67500,135000,270000 --vary wheelset.contact.mu_flange=0.2,0.3,0.4`
     /// (9 cases per model and scenario).
     #[arg(long, value_name = "PATH=V1,V2,...", value_parser = crate::simulation::overrides::parse_variation)]

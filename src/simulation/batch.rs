@@ -68,7 +68,7 @@ struct Case {
 impl Case {
     fn parameters(&self) -> String {
         self.scenario
-            .vehicle_overrides
+            .overrides
             .iter()
             .map(|o| o.to_string())
             .collect::<Vec<_>>()
@@ -112,9 +112,10 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
     if !args.vary.is_empty() {
         for m in &args.models {
             for combo in &combos {
-                let mut scn = scenarios[0].clone();
-                scn.vehicle_overrides = combo.clone();
-                super::build_vehicle(m, &scn, true)?;
+                for s in &scenarios {
+                    let scn = super::overrides::with_scenario_overrides(s, combo)?;
+                    super::build_vehicle(m, &scn, true)?;
+                }
             }
         }
     }
@@ -143,8 +144,7 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
                     folder = format!("{base}-{k}");
                     k += 1;
                 }
-                let mut scenario = s.clone();
-                scenario.vehicle_overrides = combo.clone();
+                let scenario = super::overrides::with_scenario_overrides(s, combo)?;
                 cases.push(Case {
                     model: m.clone(),
                     scenario,
@@ -282,7 +282,7 @@ fn run_case(
         rd.set_metadata("scenario", case.scenario.path.display().to_string());
         rd.set_metadata("units", units.name());
         rd.set_metadata("solver", data.result.solver);
-        super::overrides::record(&mut rd, &case.scenario.vehicle_overrides);
+        super::overrides::record(&mut rd, &case.scenario.overrides);
         let outputs = if args.summary_only {
             summary::RunOutputs::SummaryOnly
         } else {

@@ -17,12 +17,12 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
         .scenario
         .clone()
         .unwrap_or_else(|| PathBuf::from(DEFAULT_SCENARIO));
-    let mut scn = scenario::load(&scn_path)?;
+    let scn = scenario::load(&scn_path)?;
     let vehicle =
         dycurv_rail::vehicle::load(&args.model).map_err(|e| CliError::Input(Box::new(e)))?;
     // the --set paths and numbers are checked before any output folder exists
     super::overrides::apply(&vehicle, &args.set, &args.model)?;
-    scn.vehicle_overrides = args.set.clone();
+    let scn = super::overrides::with_scenario_overrides(&scn, &args.set)?;
     let units = args.units.map(UnitSystem::from).unwrap_or(vehicle.units);
     let solver = choose_solver(&scn, args.solver);
     let rk4_schedule = args.rk4_schedule()?;

@@ -1,5 +1,7 @@
 //! Parameter changes of a vehicle definition from the command line: `dycurv run --set
-//! PATH=VALUE` and `dycurv batch --vary PATH=V1,V2,...`.
+//! PATH=VALUE` and `dycurv batch --vary PATH=V1,V2,...`; paths starting `scenario.` change the
+//! scenario file's numbers instead (`scenario.speed`, `scenario.track.sections.1.length`),
+//! for `run` and `batch`.
 //!
 //! `PATH` names a number of the model file by its field names, joined by dots, as the model
 //! file reference (`models/README.md`) spells them: `truck.primary.kx`,
@@ -10,10 +12,22 @@
 //! file's unit system, as the number it replaces; the changed definition goes through the same
 //! checks as the file (a negative mass is refused naming the field).
 
+use super::scenario::Scenario;
 use crate::error::CliError;
 use dycurv_rail::vehicle::VehicleDef;
+use serde::{de::DeserializeOwned, Serialize};
 use serde_json::Value;
 use std::path::Path;
+
+/// Paths starting with this change the scenario, the others the vehicle.
+pub const SCENARIO_PREFIX: &str = "scenario.";
+
+impl Override {
+    /// Whether it changes the scenario (its path starts with [`SCENARIO_PREFIX`]).
+    pub fn is_scenario(&self) -> bool {
+        self.path.starts_with(SCENARIO_PREFIX)
+    }
+}
 
 /// One number of the model definition set to a value.
 #[derive(Debug, Clone, PartialEq)]
@@ -100,39 +114,89 @@ pub fn combinations(variations: &[Variation]) -> Vec<Vec<Override>> {
     out
 }
 
-/// Record `overrides` (if any) in an output folder's manifest as `vehicle_overrides`.
+/// Record `overrides` (if any) in an output folder's manifest as `overrides`.
 pub fn record(dir: &mut crate::output::RunDir, overrides: &[Override]) {
     if !overrides.is_empty() {
         let set: Vec<String> = overrides.iter().map(|o| o.to_string()).collect();
-        dir.set_metadata("vehicle_overrides", set);
+        dir.set_metadata("overrides", set);
     }
 }
 
-/// `def` with `overrides` applied, in order. Errors name the model file and the field.
+/// `def` with the vehicle's `overrides` applied, in order (those of the scenario are left
+/// to [`with_scenario_overrides`]). Errors name the model file and the field.
 pub fn apply(
     def: &VehicleDef,
     overrides: &[Override],
     model: &Path,
 ) -> Result<VehicleDef, CliError> {
-    if overrides.is_empty() {
-        return Ok(def.clone());
+    let own: Vec<(&str, f64)> = overrides
+        .iter()
+        .filter(|o| !o.is_scenario())
+        .map(|o| (o.path.as_str(), o.value))
+        .collect();
+    apply_to(def, &own, model, "", "the vehicle")
+}
+
+/// Refuse scenario paths where there is no scenario (`dycurv steady`, `dycurv stability`).
+pub fn vehicle_only(overrides: &[Override]) -> Result<(), CliError> {
+    match overrides.iter().find(|o| o.is_scenario()) {
+        Some(o) => Err(CliError::Usage(format!(
+            "--set {o}: this command has no scenario file (its track and speed are options)"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// `scn` with the scenario's `overrides` applied to its definition (checked and converted as
+/// its file is, errors naming the file and the field) and all of `overrides` recorded in it
+/// (the vehicle's are applied when the vehicle is built).
+pub fn with_scenario_overrides(
+    scn: &Scenario,
+    overrides: &[Override],
+) -> Result<Scenario, CliError> {
+    let own: Vec<(&str, f64)> = overrides
+        .iter()
+        .filter(|o| o.is_scenario())
+        .map(|o| (&o.path[SCENARIO_PREFIX.len()..], o.value))
+        .collect();
+    let mut out = if own.is_empty() {
+        scn.clone()
+    } else {
+        let def = apply_to(&scn.def, &own, &scn.path, SCENARIO_PREFIX, "the scenario")?;
+        super::scenario::from_def(def, &scn.path)?
+    };
+    out.overrides = overrides.to_vec();
+    Ok(out)
+}
+
+/// `value` with the numbers at `changes` (path, value) replaced, through its serde tree;
+/// errors name `file` and the field as `prefix` + path, the tree's root as `root`.
+fn apply_to<T: Serialize + DeserializeOwned + Clone>(
+    value: &T,
+    changes: &[(&str, f64)],
+    file: &Path,
+    prefix: &str,
+    root: &str,
+) -> Result<T, CliError> {
+    if changes.is_empty() {
+        return Ok(value.clone());
     }
     let err = |field: &str, message: String| CliError::Model {
-        path: Some(model.to_path_buf()),
+        path: Some(file.to_path_buf()),
         line: None,
-        field: field.to_string(),
+        field: format!("{prefix}{field}"),
         message,
     };
-    let mut tree = serde_json::to_value(def)
-        .map_err(|e| CliError::Internal(format!("vehicle definition as a tree: {e}")))?;
-    for o in overrides {
-        let slot = locate(&mut tree, &o.path).map_err(|m| err(&o.path, m))?;
-        let number = serde_json::Number::from_f64(o.value)
-            .ok_or_else(|| err(&o.path, format!("{} is not a finite number", o.value)))?;
+    let mut tree = serde_json::to_value(value)
+        .map_err(|e| CliError::Internal(format!("definition as a tree: {e}")))?;
+    for &(path, v) in changes {
+        let slot = locate(&mut tree, path, root).map_err(|m| err(path, m))?;
+        let number = serde_json::Number::from_f64(v)
+            .ok_or_else(|| err(path, format!("{v} is not a finite number")))?;
         *slot = Value::Number(number);
     }
     serde_json::from_value(tree).map_err(|e| {
-        let list: Vec<String> = overrides.iter().map(|o| o.to_string()).collect();
+        let list: Vec<String> = changes.iter().map(|(p, v)| format!("{p}={v}")).collect();
         err(
             &list.join(", "),
             format!("the changed definition does not read back: {e}"),
@@ -141,13 +205,13 @@ pub fn apply(
 }
 
 /// The number at `path` in the definition's tree, or why there is none.
-fn locate<'a>(tree: &'a mut Value, path: &str) -> Result<&'a mut Value, String> {
+fn locate<'a>(tree: &'a mut Value, path: &str, root: &str) -> Result<&'a mut Value, String> {
     let mut here = tree;
     let mut walked: Vec<&str> = Vec::new();
     for part in path.split('.') {
         here = step(here, part).map_err(|m| {
             let at = if walked.is_empty() {
-                "the vehicle".to_string()
+                root.to_string()
             } else {
                 format!("`{}`", walked.join("."))
             };

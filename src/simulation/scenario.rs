@@ -84,9 +84,11 @@ pub struct Scenario {
     pub speed: f64,
     /// Start arc length of the leading wheelset (m).
     pub lead_start: f64,
-    /// Changes to the vehicle definition this case runs with (`dycurv run --set`,
-    /// `dycurv batch --vary`), applied when the vehicle is built; none from a file.
-    pub vehicle_overrides: Vec<super::overrides::Override>,
+    /// Changes this case runs with (`dycurv run --set`, `dycurv batch --vary`): those of the
+    /// scenario are already applied to `def` (see
+    /// [`super::overrides::with_scenario_overrides`]), those of the vehicle are applied when
+    /// the vehicle is built; none from a file.
+    pub overrides: Vec<super::overrides::Override>,
 }
 
 fn conv(u: UnitSystem, path: &Path, field: &str, v: f64, q: Quantity) -> Result<f64, CliError> {
@@ -292,6 +294,6 @@ pub fn from_def(def: ScenarioDef, path: &Path) -> Result<Scenario, CliError> {
         track,
         speed,
         lead_start,
-        vehicle_overrides: Vec::new(),
+        overrides: Vec::new(),
     })
 }

@@ -418,6 +418,7 @@ fn mode_json(m: &Mode) -> serde_json::Value {
 /// Entry point of `dycurv stability`.
 pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
     let def = vehicle::load(&args.model).map_err(input_err)?;
+    super::overrides::vehicle_only(&args.set)?;
     let def = super::overrides::apply(&def, &args.set, &args.model)?;
     let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
     let mut speeds = Vec::with_capacity(args.speeds.len());

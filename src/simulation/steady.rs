@@ -61,7 +61,7 @@ pub struct SteadyCase {
     /// Centre-plate torque assumption.
     pub centre_plate: CentrePlateArg,
     /// Changes to the vehicle definition (`--set`), in the model file's units.
-    pub vehicle_overrides: Vec<super::overrides::Override>,
+    pub overrides: Vec<super::overrides::Override>,
 }
 
 /// Per-wheelset steady values (SI, towards the outer rail positive).
@@ -178,7 +178,7 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
         )));
     }
     let def = vehicle::load(vehicle_path).map_err(input_err)?;
-    let def = super::overrides::apply(&def, &case.vehicle_overrides, vehicle_path)?;
+    let def = super::overrides::apply(&def, &case.overrides, vehicle_path)?;
     let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
     let opts = BuildOptions {
         locate_friction_kinks: true,
@@ -469,6 +469,7 @@ enum Running {
 pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
     let def = vehicle::load(&args.model).map_err(input_err)?;
     // the --set paths and numbers are checked before anything runs
+    super::overrides::vehicle_only(&args.set)?;
     let def = super::overrides::apply(&def, &args.set, &args.model)?;
     let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
     let mut radii = Vec::new();
@@ -542,7 +543,7 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
                     superelevation: e,
                     bank_axis: BankAxis::CentreLine,
                     centre_plate: args.centre_plate,
-                    vehicle_overrides: args.set.clone(),
+                    overrides: args.set.clone(),
                 });
                 lines.push((k, j));
             }

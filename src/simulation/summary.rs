@@ -141,9 +141,9 @@ pub struct Summary {
     pub model: String,
     /// Scenario.
     pub scenario: String,
-    /// Changes to the model file's numbers this run was made with (`--set`, `--vary`), as
-    /// `PATH=VALUE` in the model file's units; empty for the file as it is.
-    pub vehicle_overrides: Vec<String>,
+    /// Changes to the model's and the scenario's numbers this run was made with (`--set`,
+    /// `--vary`), as `PATH=VALUE` in the files' units; empty for the files as they are.
+    pub overrides: Vec<String>,
     /// The flanging wheel (leading wheelset, outer wheel).
     pub flanging_wheel: FlangingWheel,
     /// Contact work.
@@ -470,9 +470,9 @@ pub fn write_outputs_as(
         }),
         model: model_path.into(),
         scenario: run.scenario.path.display().to_string(),
-        vehicle_overrides: run
+        overrides: run
             .scenario
-            .vehicle_overrides
+            .overrides
             .iter()
             .map(|o| o.to_string())
             .collect(),
