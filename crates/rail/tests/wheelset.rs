@@ -243,19 +243,10 @@ fn ida_and_cvode_agree_on_a_free_wheelset() {
     assert!((a - b).abs() < 1e-6, "cvode {a} ida {b}");
 }
 
-/// A wheelset thrown sideways against its flanges: two-point contact begins when the net
-/// excursion reaches the flange clearance (the rail is projected onto the constraint and then
-/// follows the wheelset), and ends when the flange normal force falls to zero; on both wheels.
-#[test]
-#[ignore = "known limitation: this impact (0.1 m/s into the flange, no car on the wheelset) unloads the other wheel completely, with rigid as with compliant flange contact (lift-off, which ends the run: continuous contact cannot follow it); a milder impact is checked in compliant_flange_impact_is_followed_and_released_on_both_wheels"]
-fn flange_contact_is_located_and_released_on_both_wheels() {
+/// A free wheelset `m` thrown from `x` (yawed: it runs towards a flange): 1.5 s of CVODE with
+/// located events, asserted to complete.
+fn throw_at_flange(m: Model, x: &[f64]) -> (MbsSystem, dycurv_solvers::SimResult) {
     use dycurv_solvers::{Options, Solver, Tolerance};
-    let v = 10.0;
-    let yfc = 0.008;
-    let mut m = free_wheelset(v, 0.05, Some((yfc, 1.2, 0.015, 0.025)));
-    // yawed 4 mrad to the left: it runs towards the left flange at about V psi
-    let x = vec![0.0, 0.01, 0.0, 0.0, v / R0, 0.0, 0.0];
-    m.init_modes(0.0, &x).unwrap();
     let mut sys = MbsSystem::new(m, JacobianMode::Dense);
     let o = Options {
         t_end: 1.5,
@@ -264,12 +255,28 @@ fn flange_contact_is_located_and_released_on_both_wheels() {
         output_interval: Some(0.001),
         ..Options::default()
     };
-    let r = Solver::CvodeBdf.simulate_ode(&mut sys, 0.0, &x, &o, None);
+    let r = Solver::CvodeBdf.simulate_ode(&mut sys, 0.0, x, &o, None);
     assert!(
         r.error.is_none(),
         "{:?}",
         r.error.as_ref().map(|e| e.to_string())
     );
+    (sys, r)
+}
+
+/// A wheelset thrown sideways against its flanges: two-point contact begins when the net
+/// excursion reaches the flange clearance (the rail is projected onto the constraint and then
+/// follows the wheelset), and ends when the flange normal force falls to zero; on both wheels.
+#[test]
+#[ignore = "known limitation: this impact (0.1 m/s into the flange, no car on the wheelset) unloads the other wheel completely, with rigid as with compliant flange contact (lift-off, which ends the run: continuous contact cannot follow it); a milder impact is checked in compliant_flange_impact_is_followed_and_released_on_both_wheels"]
+fn flange_contact_is_located_and_released_on_both_wheels() {
+    let v = 10.0;
+    let yfc = 0.008;
+    let mut m = free_wheelset(v, 0.05, Some((yfc, 1.2, 0.015, 0.025)));
+    // yawed 4 mrad to the left: it runs towards the left flange at about V psi
+    let x = vec![0.0, 0.01, 0.0, 0.0, v / R0, 0.0, 0.0];
+    m.init_modes(0.0, &x).unwrap();
+    let (_, r) = throw_at_flange(m, &x);
     let names: Vec<&str> = r
         .events
         .iter()
@@ -489,7 +496,6 @@ fn nadal_limit_and_steepest_contact_angle() {
 /// `K ((e - y_fc) sin delta)^{3/2}`; and the rebound reaches the right flange.
 #[test]
 fn compliant_flange_impact_is_followed_and_released_on_both_wheels() {
-    use dycurv_solvers::{Options, Solver, Tolerance};
     let (v, yfc, delta, k) = (10.0, 0.008, 1.2, 1e11);
     let mut m = wheelset_with_flange_law(v, 0.05, Some((yfc, delta, 0.015, 0.025)), Some(k));
     let x = vec![0.0, 0.004, 0.0, 0.0, v / R0, 0.0, 0.0];
@@ -499,20 +505,7 @@ fn compliant_flange_impact_is_followed_and_released_on_both_wheels() {
         .iter()
         .position(|c| c.name == "ws.contact.left.normal_flange")
         .unwrap();
-    let mut sys = MbsSystem::new(m, JacobianMode::Dense);
-    let o = Options {
-        t_end: 1.5,
-        rtol: 1e-7,
-        atol: Tolerance::Scalar(1e-9),
-        output_interval: Some(0.001),
-        ..Options::default()
-    };
-    let r = Solver::CvodeBdf.simulate_ode(&mut sys, 0.0, &x, &o, None);
-    assert!(
-        r.error.is_none(),
-        "{:?}",
-        r.error.as_ref().map(|e| e.to_string())
-    );
+    let (mut sys, r) = throw_at_flange(m, &x);
     let names: Vec<&str> = r
         .events
         .iter()
