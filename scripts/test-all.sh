@@ -14,7 +14,8 @@ ensure_system_packages
 ensure_rust lint
 
 log="$(mktemp)"
-trap 'rm -f "$log"' EXIT
+tests_log="$(mktemp)"
+trap 'rm -f "$log" "$tests_log"' EXIT
 
 step() {
     local name="$1"
@@ -29,6 +30,12 @@ step() {
 step "formatting" cargo fmt --all --check
 step "clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
 step "tests" cargo test --workspace --quiet
+cp "$log" "$tests_log"
+# the README's study examples run as written (debug build, about 45 s together)
+for example in report_comparison spiral_length_study curvature_study; do
+    step "example $example" cargo run --quiet --example "$example"
+done
+cp "$tests_log" "$log"
 # The runner's summary lines, then the totals as one plain line.
 grep -E '^test result:' "$log" || true
 awk '/^test result:/ {
