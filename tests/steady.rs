@@ -643,3 +643,65 @@ fn cant_deficiency_sweep_runs_each_curve_at_its_own_speed() {
     assert!(!dir.join("bad").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A trailing wheelset grazing its flange: the FSR I car on a 1 degree curve at 70 ft/s
+/// without cant. Along the continuation from the tangent its rear wheelset reaches the flange
+/// clearance where two-point contact gives a negative flange force, so Newton's method only
+/// cycles through the two modes (and the pseudo-transient, which keeps its modes, cannot
+/// cross). The time integration with located events that the continuation then tries settles
+/// in the modes of the equilibrium, and the steady state is again the settled dynamic state of
+/// the same car on that curve (scenario: the baseline entry with the curve, cant and speed
+/// changed): flanging force within 1 %, every wheelset's excursion within 1 % of the leading
+/// one's, and the contact modes the same.
+#[test]
+fn grazing_flange_contact_is_found_by_relaxing_with_events() {
+    let model = "models/fsr1-new-aar.ron";
+    let ft = 0.3048;
+    let s = solve(
+        model,
+        radius_from_degree_chord(1.0).unwrap(),
+        70.0 * ft,
+        0.0,
+        CentrePlateArg::Zero,
+    );
+    assert!(s.equilibrium.relaxation_steps >= 1, "{:?}", s.equilibrium);
+    let text = std::fs::read_to_string("models/scenarios/curve-entry-10deg.ron").unwrap();
+    let edited = text
+        .replace("DegreeChord(10.0)", "DegreeChord(1.0)")
+        .replace("Cant(height: 0.5,", "Cant(height: 0.0,")
+        .replace("speed: 45.0,", "speed: 70.0,")
+        .replace("duration: 9.0,", "duration: 12.0,");
+    for part in [
+        "DegreeChord(1.0)",
+        "height: 0.0",
+        "speed: 70.0",
+        "duration: 12.0",
+    ] {
+        assert!(edited.contains(part), "scenario edit {part} did not apply");
+    }
+    let file = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fsr1-1deg-70.ron");
+    std::fs::write(&file, edited).unwrap();
+    let d = dynamic(model, file.to_str().unwrap());
+    let f = d.flanging_wheel.lateral_force.steady_state;
+    assert!(
+        (lb(s.flanging_force) - f).abs() <= 0.01 * f.abs(),
+        "steady {} lb, dynamic {f} lb",
+        lb(s.flanging_force)
+    );
+    let y_lead = d.wheelsets[0].lateral_excursion_ss;
+    for (ws, wd) in s.wheelsets.iter().zip(&d.wheelsets) {
+        let y = UnitSystem::Us.from_si(ws.lateral_excursion, Quantity::SmallLength);
+        assert!(
+            (y - wd.lateral_excursion_ss).abs() <= 0.01 * y_lead,
+            "{}: steady {y} in, dynamic {} in",
+            ws.name,
+            wd.lateral_excursion_ss
+        );
+        assert!(
+            ws.contact_mode.contains("L2pt"),
+            "{}: {}",
+            ws.name,
+            ws.contact_mode
+        );
+    }
+}

@@ -44,6 +44,12 @@ use std::sync::Arc;
 const CURVE_LENGTH: f64 = 600.0;
 /// Arc length of the carbody centre on it (m).
 const STATION: f64 = 300.0;
+/// Travel (m) of the time integration tried where the continuation stalls (see
+/// [`dycurv_multibody::equilibrium::relax_with_events`]): the leading wheelset, about 10 m
+/// ahead of the carbody's [`STATION`], stays on the [`CURVE_LENGTH`] curve.
+const RELAX_TRAVEL: f64 = 250.0;
+/// Longest such integration (s).
+const RELAX_MAX_TIME: f64 = 20.0;
 
 /// One steady-state case.
 #[derive(Debug, Clone, PartialEq)]
@@ -214,7 +220,13 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
         }
         SecondaryYawDef::Free => None,
     };
-    let mut eo = EquilibriumOptions::default();
+    // where Newton's method and the pseudo-transient both fail (a wheel grazing its flange),
+    // the run's own dynamics with located mode changes, for as long as the bodies stay on
+    // the curve built for the solve (the carbody starts RELAX_TRAVEL short of its end)
+    let mut eo = EquilibriumOptions {
+        relaxation: Some((RELAX_TRAVEL / case.speed).min(RELAX_MAX_TIME)),
+        ..EquilibriumOptions::default()
+    };
     let mut breakaway_guards = Vec::new();
     if case.centre_plate == CentrePlateArg::Breakaway {
         if breakaway_torque.is_none() {
@@ -448,6 +460,7 @@ pub fn summary_json(s: &SteadySolution, units: UnitSystem, model: &str) -> serde
             "residual_norm": e.residual_norm,
             "continuation_steps": e.continuation_steps,
             "pseudo_transient_steps": e.pseudo_transient_steps,
+            "relaxation_steps": e.relaxation_steps,
             "rhs_evals": e.evaluations,
             "contact_modes": e.mode_label,
             "mode_transitions": e.transitions.iter().map(|(p, g)| json!({"parameter": p, "guards": g})).collect::<Vec<_>>(),

@@ -49,6 +49,10 @@
 //! fold of the solution branch: the equilibrium jumps to another branch, as the time
 //! simulation's state does), the model's own dynamics are followed from the previous solution
 //! by [`pseudo_transient`] continuation at the new parameter before Newton's method resumes.
+//! Where that fails too and [`EquilibriumOptions::relaxation`] allows it, the dynamics are
+//! followed by [`relax_with_events`]: a time integration (CVODE, events located) in which
+//! the modes change as the run's do (a wheel grazing its flange, say, whose modes the
+//! equilibrium iteration only cycles through), and Newton's method resumes from its end.
 
 use crate::assembly::MbsSystem;
 use dycurv_solvers::{Direction, EvalError, HybridModel, OdeModel, StateMut};
@@ -85,6 +89,10 @@ pub struct EquilibriumOptions {
     pub first_step: f64,
     /// Smallest continuation step before giving up.
     pub min_step: f64,
+    /// Duration (s) of the time integration [`relax_with_events`] tried where Newton's method
+    /// and [`pseudo_transient`] both fail at a continuation step; `None`: not tried. The
+    /// model's path must extend far enough for the bodies to travel that long.
+    pub relaxation: Option<f64>,
 }
 
 impl Default for EquilibriumOptions {
@@ -99,6 +107,7 @@ impl Default for EquilibriumOptions {
             initial_transitions: Vec::new(),
             first_step: 0.125,
             min_step: 1.0 / 4096.0,
+            relaxation: None,
         }
     }
 }
@@ -122,6 +131,8 @@ pub struct Equilibrium {
     pub continuation_steps: usize,
     /// Of these, steps reached by [`pseudo_transient`] continuation (across a fold).
     pub pseudo_transient_steps: usize,
+    /// Of these, steps reached by [`relax_with_events`] (time integration with mode changes).
+    pub relaxation_steps: usize,
     /// Right-hand-side evaluations over all solves.
     pub evaluations: u64,
     /// Co-moving element states at the solution and the coordinate each follows.
@@ -694,6 +705,161 @@ pub fn pseudo_transient(
     }
 }
 
+/// Follow the model's dynamics from `x` at time `t` for `duration` seconds by CVODE (BDF,
+/// rtol 1e-6, events located, the modes changing as a time simulation's do) and leave its
+/// final state in `x` and its final modes in `sys`: where a continuation step's Newton
+/// iterations cycle through modes at a grazing contact, the run settles in the modes the
+/// equilibrium has. The equilibrium must then be confirmed by [`solve`] (a run that ends in
+/// a limit cycle, not at rest, is not one). The elements named in `frozen` keep their modes
+/// (their assumption, e.g. a friction held broken away, is not the dynamics'): their
+/// switching functions are held positive during the run, and a run that changed their modes
+/// all the same is refused.
+pub fn relax_with_events(
+    sys: &mut MbsSystem,
+    t: f64,
+    x: &mut Vec<f64>,
+    duration: f64,
+    parameter: f64,
+    frozen: &[String],
+) -> Result<(), EquilibriumError> {
+    use dycurv_solvers::{Options, Solver, Tolerance};
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(EquilibriumError::Input(format!(
+            "relaxation duration {duration} s must be positive"
+        )));
+    }
+    let o = Options {
+        t_end: t + duration,
+        rtol: 1e-6,
+        atol: Tolerance::Scalar(1e-9),
+        output_interval: Some(duration),
+        ..Options::default()
+    };
+    // the frozen elements' entries of the mode label (`name:mode`)
+    let held = |label: &str| -> Vec<String> {
+        label
+            .split_whitespace()
+            .filter(|w| frozen.iter().any(|f| w.starts_with(&format!("{f}:"))))
+            .map(String::from)
+            .collect()
+    };
+    let before = held(&sys.mode_label());
+    let mut model = HeldModes::new(sys, frozen);
+    let r = Solver::CvodeBdf.simulate_ode(&mut model, t, x, &o, None);
+    let after = held(&sys.mode_label());
+    if before != after {
+        return Err(EquilibriumError::NoConvergence {
+            parameter,
+            modes: sys.mode_label(),
+            iterations: 0,
+            residual: f64::INFINITY,
+            worst: format!(
+                "relaxation by time integration changed held modes {before:?} to {after:?}"
+            ),
+        });
+    }
+    if let Some(e) = r.error {
+        return Err(EquilibriumError::NoConvergence {
+            parameter,
+            modes: sys.mode_label(),
+            iterations: 0,
+            residual: f64::INFINITY,
+            worst: format!("relaxation by time integration: {e}"),
+        });
+    }
+    *x = r.final_state;
+    Ok(())
+}
+
+/// `sys` with the switching functions of the elements named in `frozen` held at +1 (they never
+/// fire), for [`relax_with_events`]; everything else forwarded.
+struct HeldModes<'a> {
+    sys: &'a mut MbsSystem,
+    frozen: &'a [String],
+    /// Indices of the held switching functions in the current mode.
+    held: Vec<usize>,
+}
+
+impl<'a> HeldModes<'a> {
+    fn new(sys: &'a mut MbsSystem, frozen: &'a [String]) -> Self {
+        let mut m = HeldModes {
+            sys,
+            frozen,
+            held: Vec::new(),
+        };
+        m.refresh();
+        m
+    }
+    /// The held indices of the current mode (the switching functions change with the mode).
+    fn refresh(&mut self) {
+        self.held = (0..self.sys.num_switches())
+            .filter(|&i| {
+                let name = self.sys.switch_info(i).name;
+                self.frozen.iter().any(|f| {
+                    name.strip_prefix(f.as_str())
+                        .is_some_and(|r| r.starts_with(": "))
+                })
+            })
+            .collect();
+    }
+}
+
+impl OdeModel for HeldModes<'_> {
+    fn ode_dim(&self) -> usize {
+        self.sys.ode_dim()
+    }
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), EvalError> {
+        self.sys.rhs(t, x, dx)
+    }
+    fn ode_jacobian(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        fx: &[f64],
+        jac: faer::MatMut<'_, f64>,
+    ) -> Result<bool, EvalError> {
+        self.sys.ode_jacobian(t, x, fx, jac)
+    }
+    fn ode_switches(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        self.sys.ode_switches(t, x, out)?;
+        for &i in &self.held {
+            out[i] = 1.0;
+        }
+        Ok(())
+    }
+}
+
+impl HybridModel for HeldModes<'_> {
+    fn num_switches(&self) -> usize {
+        self.sys.num_switches()
+    }
+    fn switch_info(&self, i: usize) -> dycurv_solvers::SwitchInfo {
+        self.sys.switch_info(i)
+    }
+    fn mode_label(&self) -> String {
+        self.sys.mode_label()
+    }
+    fn transition(
+        &mut self,
+        t: f64,
+        fired: &[usize],
+        state: StateMut<'_>,
+    ) -> Result<dycurv_solvers::Transition, EvalError> {
+        let r = self.sys.transition(t, fired, state);
+        self.refresh();
+        r
+    }
+    fn mode_class(&self) -> usize {
+        self.sys.mode_class()
+    }
+    fn stop_times(&self, t0: f64, t1: f64) -> Vec<f64> {
+        self.sys.stop_times(t0, t1)
+    }
+    fn jumps_at_stop_times(&self) -> bool {
+        self.sys.jumps_at_stop_times()
+    }
+}
+
 /// Solve the equilibrium of `sys` at time `t` from `x0` (ODE form), in the model's current
 /// modes and then in the modes its transitions lead to, until every checked guard is on its
 /// valid side (see the module documentation). `parameter` only labels errors.
@@ -738,6 +904,7 @@ pub fn solve(
                 transitions,
                 continuation_steps: 0,
                 pseudo_transient_steps: 0,
+                relaxation_steps: 0,
                 evaluations: sys.rhs_evals() - evals0,
                 comoving: cm
                     .iter()
@@ -845,6 +1012,7 @@ where
     let mut step = opts.first_step;
     let mut steps = 0;
     let mut pseudo_steps = 0;
+    let mut relax_steps = 0;
     let mut tried_pseudo = false;
     while p < 1.0 {
         let p_try = (p + step).min(1.0);
@@ -855,7 +1023,8 @@ where
         });
         // the accepted solution at p_try, and whether the pseudo-transient run reached it
         let accepted = match attempt {
-            Ok(found) => Some((found, false)),
+            // how: 0 Newton's method, 1 pseudo-transient, 2 relaxation with events
+            Ok(found) => Some((found, 0)),
             Err(err @ (EquilibriumError::Build { .. } | EquilibriumError::Input(_))) => {
                 return Err(err)
             }
@@ -863,6 +1032,7 @@ where
                 // once per accepted step: the dynamics from the previous solution to the
                 // equilibrium at p_try (a fold of the branch, see `pseudo_transient`)
                 let mut jump = None;
+                let mut relaxed = false;
                 if !tried_pseudo {
                     tried_pseudo = true;
                     jump = build_in_modes(&mut build, p_try, &sys)
@@ -874,6 +1044,25 @@ where
                             r.map(|e| (s, e))
                         })
                         .ok();
+                    if let (None, Some(duration)) = (&jump, opts.relaxation) {
+                        jump = build_in_modes(&mut build, p_try, &sys)
+                            .and_then(|mut s| {
+                                let mut x = sol.x.clone();
+                                let r = relax_with_events(
+                                    &mut s,
+                                    t,
+                                    &mut x,
+                                    duration,
+                                    p_try,
+                                    &opts.frozen_elements,
+                                )
+                                .and_then(|_| solve(&mut s, t, &x, &opts, p_try));
+                                evals += s.rhs_evals();
+                                r.map(|e| (s, e))
+                            })
+                            .ok();
+                        relaxed = jump.is_some();
+                    }
                 }
                 if jump.is_none() {
                     step *= 0.5;
@@ -885,10 +1074,10 @@ where
                         });
                     }
                 }
-                jump.map(|found| (found, true))
+                jump.map(|found| (found, if relaxed { 2 } else { 1 }))
             }
         };
-        if let Some(((s, mut e), pseudo)) = accepted {
+        if let Some(((s, mut e), how)) = accepted {
             sys = s;
             total += e.total_iterations;
             transitions.append(&mut e.transitions);
@@ -896,10 +1085,10 @@ where
             p = p_try;
             steps += 1;
             tried_pseudo = false;
-            if pseudo {
-                pseudo_steps += 1;
-            } else {
-                step = (step * 1.5).min(1.0);
+            match how {
+                0 => step = (step * 1.5).min(1.0),
+                1 => pseudo_steps += 1,
+                _ => relax_steps += 1,
             }
         }
     }
@@ -907,6 +1096,7 @@ where
     sol.transitions = transitions;
     sol.continuation_steps = steps;
     sol.pseudo_transient_steps = pseudo_steps;
+    sol.relaxation_steps = relax_steps;
     sol.evaluations = evals;
     Ok((sys, sol))
 }
