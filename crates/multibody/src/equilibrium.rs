@@ -49,8 +49,9 @@
 //! fold of the solution branch: the equilibrium jumps to another branch, as the time
 //! simulation's state does), the model's own dynamics are followed from the previous solution
 //! by [`pseudo_transient`] continuation at the new parameter before Newton's method resumes.
-//! Where that fails too and [`EquilibriumOptions::relaxation`] allows it, the dynamics are
-//! followed by [`relax_with_events`]: a time integration (CVODE, events located) in which
+//! Where the step has then shrunk below [`EquilibriumOptions::min_step`] and
+//! [`EquilibriumOptions::relaxation`] allows it, as a last resort before giving up, the
+//! dynamics are followed by [`relax_with_events`]: a time integration (CVODE, events located) in which
 //! the modes change as the run's do (a wheel grazing its flange, say, whose modes the
 //! equilibrium iteration only cycles through), and Newton's method resumes from its end.
 
@@ -89,8 +90,8 @@ pub struct EquilibriumOptions {
     pub first_step: f64,
     /// Smallest continuation step before giving up.
     pub min_step: f64,
-    /// Duration (s) of the time integration [`relax_with_events`] tried where Newton's method
-    /// and [`pseudo_transient`] both fail at a continuation step; `None`: not tried. The
+    /// Duration (s) of the time integration [`relax_with_events`] tried where the continuation
+    /// would otherwise stall (the step below `min_step`); `None`: not tried. The
     /// model's path must extend far enough for the bodies to travel that long.
     pub relaxation: Option<f64>,
 }
@@ -1044,34 +1045,38 @@ where
                             r.map(|e| (s, e))
                         })
                         .ok();
-                    if let (None, Some(duration)) = (&jump, opts.relaxation) {
-                        jump = build_in_modes(&mut build, p_try, &sys)
-                            .and_then(|mut s| {
-                                let mut x = sol.x.clone();
-                                let r = relax_with_events(
-                                    &mut s,
-                                    t,
-                                    &mut x,
-                                    duration,
-                                    p_try,
-                                    &opts.frozen_elements,
-                                )
-                                .and_then(|_| solve(&mut s, t, &x, &opts, p_try));
-                                evals += s.rhs_evals();
-                                r.map(|e| (s, e))
-                            })
-                            .ok();
-                        relaxed = jump.is_some();
-                    }
                 }
                 if jump.is_none() {
                     step *= 0.5;
                     if step < opts.min_step {
-                        return Err(EquilibriumError::Stalled {
-                            parameter: p,
-                            step,
-                            last: Box::new(err),
-                        });
+                        // the last resort before giving up: the dynamics with their mode
+                        // changes, from the last solution to the next parameter
+                        if let Some(duration) = opts.relaxation {
+                            jump = build_in_modes(&mut build, p_try, &sys)
+                                .and_then(|mut s| {
+                                    let mut x = sol.x.clone();
+                                    let r = relax_with_events(
+                                        &mut s,
+                                        t,
+                                        &mut x,
+                                        duration,
+                                        p_try,
+                                        &opts.frozen_elements,
+                                    )
+                                    .and_then(|_| solve(&mut s, t, &x, &opts, p_try));
+                                    evals += s.rhs_evals();
+                                    r.map(|e| (s, e))
+                                })
+                                .ok();
+                            relaxed = jump.is_some();
+                        }
+                        if jump.is_none() {
+                            return Err(EquilibriumError::Stalled {
+                                parameter: p,
+                                step,
+                                last: Box::new(err),
+                            });
+                        }
                     }
                 }
                 jump.map(|found| (found, if relaxed { 2 } else { 1 }))
