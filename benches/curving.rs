@@ -24,7 +24,7 @@ use dycurv_rail::creep::{
 };
 use dycurv_rail::vehicle;
 use dycurv_solvers::{
-    DaeModel, EvalError, HybridModel, OdeModel, Options, Solver, StateMut, SwitchInfo, Transition,
+    DaeModel, EvalError, HybridModel, OdeModel, Options, Solver, StateMut, Transition,
 };
 use std::hint::black_box;
 use std::path::Path;
@@ -79,15 +79,7 @@ impl OdeModel for Recorder<'_> {
 }
 
 impl HybridModel for Recorder<'_> {
-    fn num_switches(&self) -> usize {
-        self.inner.num_switches()
-    }
-    fn switch_info(&self, i: usize) -> SwitchInfo {
-        self.inner.switch_info(i)
-    }
-    fn mode_label(&self) -> String {
-        self.inner.mode_label()
-    }
+    dycurv_solvers::forward_hybrid_queries!(inner);
     fn transition(
         &mut self,
         t: f64,
@@ -95,15 +87,6 @@ impl HybridModel for Recorder<'_> {
         state: StateMut<'_>,
     ) -> Result<Transition, EvalError> {
         self.inner.transition(t, fired, state)
-    }
-    fn mode_class(&self) -> usize {
-        self.inner.mode_class()
-    }
-    fn stop_times(&self, t0: f64, t1: f64) -> Vec<f64> {
-        self.inner.stop_times(t0, t1)
-    }
-    fn jumps_at_stop_times(&self) -> bool {
-        self.inner.jumps_at_stop_times()
     }
 }
 

@@ -1174,6 +1174,23 @@ fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
     assert!(!out.exists());
     let o = dycurv(&["run", model, "--set", "truck.primary.kx=1,2"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    // a scenario path where there is no scenario file
+    let o = dycurv(&[
+        "stability",
+        model,
+        "--speeds",
+        "60mph",
+        "--set",
+        "scenario.speed=30",
+        "--out",
+        dir.join("stab").to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("scenario.speed") && !dir.join("stab").exists(),
+        "{err}"
+    );
     // dycurv steady takes --set too: its equilibrium (zero centre-plate torque) is the settled
     // run's, with the change recorded in its manifest
     let out = dir.join("steady");

@@ -831,15 +831,7 @@ impl OdeModel for HeldModes<'_> {
 }
 
 impl HybridModel for HeldModes<'_> {
-    fn num_switches(&self) -> usize {
-        self.sys.num_switches()
-    }
-    fn switch_info(&self, i: usize) -> dycurv_solvers::SwitchInfo {
-        self.sys.switch_info(i)
-    }
-    fn mode_label(&self) -> String {
-        self.sys.mode_label()
-    }
+    dycurv_solvers::forward_hybrid_queries!(sys);
     fn transition(
         &mut self,
         t: f64,
@@ -849,15 +841,6 @@ impl HybridModel for HeldModes<'_> {
         let r = self.sys.transition(t, fired, state);
         self.refresh();
         r
-    }
-    fn mode_class(&self) -> usize {
-        self.sys.mode_class()
-    }
-    fn stop_times(&self, t0: f64, t1: f64) -> Vec<f64> {
-        self.sys.stop_times(t0, t1)
-    }
-    fn jumps_at_stop_times(&self) -> bool {
-        self.sys.jumps_at_stop_times()
     }
 }
 

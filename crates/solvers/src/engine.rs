@@ -224,15 +224,7 @@ impl DaeModel for OdeAsDae<'_> {
 }
 
 impl HybridModel for OdeAsDae<'_> {
-    fn num_switches(&self) -> usize {
-        self.inner.num_switches()
-    }
-    fn switch_info(&self, i: usize) -> SwitchInfo {
-        self.inner.switch_info(i)
-    }
-    fn mode_label(&self) -> String {
-        self.inner.mode_label()
-    }
+    crate::forward_hybrid_queries!(inner);
     fn transition(
         &mut self,
         t: f64,
@@ -244,15 +236,6 @@ impl HybridModel for OdeAsDae<'_> {
                 self.inner.transition(t, fired, StateMut::Ode(y))
             }
         }
-    }
-    fn mode_class(&self) -> usize {
-        self.inner.mode_class()
-    }
-    fn stop_times(&self, t0: f64, t1: f64) -> Vec<f64> {
-        self.inner.stop_times(t0, t1)
-    }
-    fn jumps_at_stop_times(&self) -> bool {
-        self.inner.jumps_at_stop_times()
     }
 }
 

@@ -221,3 +221,31 @@ pub trait HybridModel {
         false
     }
 }
+
+/// Inside an `impl HybridModel for Wrapper` block: forward every query of [`HybridModel`]
+/// (`num_switches`, `switch_info`, `mode_label`, `mode_class`, `stop_times`,
+/// `jumps_at_stop_times`) to the wrapped model `self.$inner`, leaving `transition` (the one
+/// method that wrappers adapt: converting the state, refreshing a cache) to the block.
+#[macro_export]
+macro_rules! forward_hybrid_queries {
+    ($inner:ident) => {
+        fn num_switches(&self) -> usize {
+            self.$inner.num_switches()
+        }
+        fn switch_info(&self, i: usize) -> $crate::SwitchInfo {
+            self.$inner.switch_info(i)
+        }
+        fn mode_label(&self) -> String {
+            self.$inner.mode_label()
+        }
+        fn mode_class(&self) -> usize {
+            self.$inner.mode_class()
+        }
+        fn stop_times(&self, t0: f64, t1: f64) -> Vec<f64> {
+            self.$inner.stop_times(t0, t1)
+        }
+        fn jumps_at_stop_times(&self) -> bool {
+            self.$inner.jumps_at_stop_times()
+        }
+    };
+}
