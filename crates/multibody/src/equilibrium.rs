@@ -437,6 +437,41 @@ where
     Ok(s)
 }
 
+/// The model at parameter `p`, in `sys`'s modes, brought from `x0` by `approach` (nothing,
+/// [`pseudo_transient`] or [`relax_with_events`]) and then solved there by [`solve`]; its
+/// evaluations are added to `evals` whether or not it succeeds.
+#[allow(clippy::too_many_arguments)]
+fn attempt_at<B>(
+    build: &mut B,
+    p: f64,
+    sys: &MbsSystem,
+    x0: &[f64],
+    t: f64,
+    opts: &EquilibriumOptions,
+    evals: &mut u64,
+    approach: impl FnOnce(&mut MbsSystem, &mut Vec<f64>) -> Result<(), EquilibriumError>,
+) -> Result<(MbsSystem, Equilibrium), EquilibriumError>
+where
+    B: FnMut(f64) -> Result<MbsSystem, String>,
+{
+    let mut s = build_in_modes(build, p, sys)?;
+    let mut x = x0.to_vec();
+    let r = approach(&mut s, &mut x).and_then(|_| solve(&mut s, t, &x, opts, p));
+    *evals += s.rhs_evals();
+    r.map(|e| (s, e))
+}
+
+/// How a continuation step reached its solution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Reached {
+    /// Newton's method from the previous solution.
+    Newton,
+    /// Newton's method after [`pseudo_transient`] continuation.
+    PseudoTransient,
+    /// Newton's method after [`relax_with_events`].
+    Relaxation,
+}
+
 /// Newton's failure after `iterations` iterations at the reduced residual `r` (max norm
 /// `residual`), naming the unknown whose equation is worst.
 fn no_convergence(
@@ -748,25 +783,20 @@ pub fn relax_with_events(
     let mut model = HeldModes::new(sys, frozen);
     let r = Solver::CvodeBdf.simulate_ode(&mut model, t, x, &o, None);
     let after = held(&sys.mode_label());
+    let failed = |why: String| EquilibriumError::NoConvergence {
+        parameter,
+        modes: sys.mode_label(),
+        iterations: 0,
+        residual: f64::INFINITY,
+        worst: format!("relaxation by time integration{why}"),
+    };
     if before != after {
-        return Err(EquilibriumError::NoConvergence {
-            parameter,
-            modes: sys.mode_label(),
-            iterations: 0,
-            residual: f64::INFINITY,
-            worst: format!(
-                "relaxation by time integration changed held modes {before:?} to {after:?}"
-            ),
-        });
+        return Err(failed(format!(
+            " changed held modes {before:?} to {after:?}"
+        )));
     }
     if let Some(e) = r.error {
-        return Err(EquilibriumError::NoConvergence {
-            parameter,
-            modes: sys.mode_label(),
-            iterations: 0,
-            residual: f64::INFINITY,
-            worst: format!("relaxation by time integration: {e}"),
-        });
+        return Err(failed(format!(": {e}")));
     }
     *x = r.final_state;
     Ok(())
@@ -1000,15 +1030,19 @@ where
     let mut tried_pseudo = false;
     while p < 1.0 {
         let p_try = (p + step).min(1.0);
-        let attempt = build_in_modes(&mut build, p_try, &sys).and_then(|mut s| {
-            let r = solve(&mut s, t, &sol.x, &opts, p_try);
-            evals += s.rhs_evals();
-            r.map(|e| (s, e))
-        });
-        // the accepted solution at p_try, and whether the pseudo-transient run reached it
+        let attempt = attempt_at(
+            &mut build,
+            p_try,
+            &sys,
+            &sol.x,
+            t,
+            &opts,
+            &mut evals,
+            |_, _| Ok(()),
+        );
+        // the accepted solution at p_try, and how it was reached
         let accepted = match attempt {
-            // how: 0 Newton's method, 1 pseudo-transient, 2 relaxation with events
-            Ok(found) => Some((found, 0)),
+            Ok(found) => Some((found, Reached::Newton)),
             Err(err @ (EquilibriumError::Build { .. } | EquilibriumError::Input(_))) => {
                 return Err(err)
             }
@@ -1016,18 +1050,20 @@ where
                 // once per accepted step: the dynamics from the previous solution to the
                 // equilibrium at p_try (a fold of the branch, see `pseudo_transient`)
                 let mut jump = None;
-                let mut relaxed = false;
                 if !tried_pseudo {
                     tried_pseudo = true;
-                    jump = build_in_modes(&mut build, p_try, &sys)
-                        .and_then(|mut s| {
-                            let mut x = sol.x.clone();
-                            let r = pseudo_transient(&mut s, t, &mut x, p_try)
-                                .and_then(|_| solve(&mut s, t, &x, &opts, p_try));
-                            evals += s.rhs_evals();
-                            r.map(|e| (s, e))
-                        })
-                        .ok();
+                    jump = attempt_at(
+                        &mut build,
+                        p_try,
+                        &sys,
+                        &sol.x,
+                        t,
+                        &opts,
+                        &mut evals,
+                        |s, x| pseudo_transient(s, t, x, p_try).map(|_| ()),
+                    )
+                    .ok()
+                    .map(|found| (found, Reached::PseudoTransient));
                 }
                 if jump.is_none() {
                     step *= 0.5;
@@ -1035,23 +1071,19 @@ where
                         // the last resort before giving up: the dynamics with their mode
                         // changes, from the last solution to the next parameter
                         if let Some(duration) = opts.relaxation {
-                            jump = build_in_modes(&mut build, p_try, &sys)
-                                .and_then(|mut s| {
-                                    let mut x = sol.x.clone();
-                                    let r = relax_with_events(
-                                        &mut s,
-                                        t,
-                                        &mut x,
-                                        duration,
-                                        p_try,
-                                        &opts.frozen_elements,
-                                    )
-                                    .and_then(|_| solve(&mut s, t, &x, &opts, p_try));
-                                    evals += s.rhs_evals();
-                                    r.map(|e| (s, e))
-                                })
-                                .ok();
-                            relaxed = jump.is_some();
+                            let frozen = &opts.frozen_elements;
+                            jump = attempt_at(
+                                &mut build,
+                                p_try,
+                                &sys,
+                                &sol.x,
+                                t,
+                                &opts,
+                                &mut evals,
+                                |s, x| relax_with_events(s, t, x, duration, p_try, frozen),
+                            )
+                            .ok()
+                            .map(|found| (found, Reached::Relaxation));
                         }
                         if jump.is_none() {
                             return Err(EquilibriumError::Stalled {
@@ -1062,7 +1094,7 @@ where
                         }
                     }
                 }
-                jump.map(|found| (found, if relaxed { 2 } else { 1 }))
+                jump
             }
         };
         if let Some(((s, mut e), how)) = accepted {
@@ -1074,9 +1106,9 @@ where
             steps += 1;
             tried_pseudo = false;
             match how {
-                0 => step = (step * 1.5).min(1.0),
-                1 => pseudo_steps += 1,
-                _ => relax_steps += 1,
+                Reached::Newton => step = (step * 1.5).min(1.0),
+                Reached::PseudoTransient => pseudo_steps += 1,
+                Reached::Relaxation => relax_steps += 1,
             }
         }
     }
