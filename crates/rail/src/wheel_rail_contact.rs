@@ -523,15 +523,19 @@ impl WheelRailContact {
                 out[k].flange = flange;
                 continue;
             }
-            // a compliant flange's contact point, angle and radius are those at the clearance
-            // (first order in its overlap, as its approach; see `hertz_flange_force`)
-            let clearance = self.p.geometry.flange_clearance(side).unwrap_or(0.0);
-            let e_flange = match self.p.flange_hertz {
-                Some(_) => side.sign() * clearance,
-                None => e,
-            };
-            let g = if flange {
-                match self.p.geometry.flange(side, e_flange) {
+            // the patch geometry, and a compliant flange's normal force from its overlap
+            // beyond the clearance; its contact point, angle and radius are those at the
+            // clearance (first order in the overlap, as its approach; see
+            // `hertz_flange_force`)
+            let (g, given) = if flange {
+                let (e_flange, hertz) = match self.p.flange_hertz {
+                    Some(kh) => {
+                        let c = self.p.geometry.flange_clearance(side).unwrap_or(0.0);
+                        (side.sign() * c, Some((kh, side.sign() * e - c)))
+                    }
+                    None => (e, None),
+                };
+                let g = match self.p.geometry.flange(side, e_flange) {
                     Some(r) => r.map_err(Self::lookup_err)?,
                     None => {
                         return Err(EvalError::Fatal(format!(
@@ -539,9 +543,12 @@ impl WheelRailContact {
                             self.name
                         )))
                     }
-                }
+                };
+                let given = hertz.map(|(kh, overlap)| hertz_flange_force(kh, overlap, g.delta));
+                (g, given)
             } else {
-                self.p.geometry.tread(side, e).map_err(Self::lookup_err)?
+                let g = self.p.geometry.tread(side, e).map_err(Self::lookup_err)?;
+                (g, None)
             };
             // contact angle in the track frame and the patch frame (report Fig. A.4)
             let angle = match side {
@@ -559,13 +566,6 @@ impl WheelRailContact {
                 xi_x: v_rel.dot(&frame.longitudinal) * inv_v,
                 xi_y: v_rel.dot(&frame.lateral) * inv_v,
                 xi_sp: w_abs.dot(&frame.normal) * inv_v,
-            };
-            // a compliant flange's normal force follows from its overlap beyond the clearance
-            let given = match (flange, self.p.flange_hertz) {
-                (true, Some(kh)) => {
-                    Some(hertz_flange_force(kh, side.sign() * e - clearance, g.delta))
-                }
-                _ => None,
             };
             out[k] = Patch {
                 active,
