@@ -67,12 +67,7 @@ struct Case {
 
 impl Case {
     fn parameters(&self) -> String {
-        self.scenario
-            .overrides
-            .iter()
-            .map(|o| o.to_string())
-            .collect::<Vec<_>>()
-            .join("; ")
+        super::overrides::labels(&self.scenario.overrides).join("; ")
     }
 }
 

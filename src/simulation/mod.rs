@@ -295,8 +295,7 @@ pub fn build_vehicle(
     scn: &Scenario,
     locate_friction_kinks: bool,
 ) -> Result<BuiltVehicle, CliError> {
-    let def = vehicle::load(vehicle_path).map_err(input_err)?;
-    let def = overrides::apply(&def, &scn.overrides, vehicle_path)?;
+    let def = overrides::load_vehicle(vehicle_path, &scn.overrides)?;
     let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
     let track_err = |field: &str, message: String| CliError::Model {
         path: Some(scn.path.clone()),

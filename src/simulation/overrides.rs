@@ -22,20 +22,20 @@ use std::path::Path;
 /// Paths starting with this change the scenario, the others the vehicle.
 pub const SCENARIO_PREFIX: &str = "scenario.";
 
-impl Override {
-    /// Whether it changes the scenario (its path starts with [`SCENARIO_PREFIX`]).
-    pub fn is_scenario(&self) -> bool {
-        self.path.starts_with(SCENARIO_PREFIX)
-    }
-}
-
-/// One number of the model definition set to a value.
+/// One number of the model (or, with a `scenario.` path, the scenario) set to a value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Override {
     /// Dotted path of the field (see the module documentation).
     pub path: String,
     /// Its new value, in the model file's units.
     pub value: f64,
+}
+
+impl Override {
+    /// Whether it changes the scenario (its path starts with [`SCENARIO_PREFIX`]).
+    pub fn is_scenario(&self) -> bool {
+        self.path.starts_with(SCENARIO_PREFIX)
+    }
 }
 
 impl std::fmt::Display for Override {
@@ -114,12 +114,22 @@ pub fn combinations(variations: &[Variation]) -> Vec<Vec<Override>> {
     out
 }
 
+/// `PATH=VALUE` of each override, as outputs record them.
+pub fn labels(overrides: &[Override]) -> Vec<String> {
+    overrides.iter().map(|o| o.to_string()).collect()
+}
+
 /// Record `overrides` (if any) in an output folder's manifest as `overrides`.
 pub fn record(dir: &mut crate::output::RunDir, overrides: &[Override]) {
     if !overrides.is_empty() {
-        let set: Vec<String> = overrides.iter().map(|o| o.to_string()).collect();
-        dir.set_metadata("overrides", set);
+        dir.set_metadata("overrides", labels(overrides));
     }
+}
+
+/// Read the vehicle file `model` and apply the vehicle's `overrides` to it ([`apply`]).
+pub fn load_vehicle(model: &Path, overrides: &[Override]) -> Result<VehicleDef, CliError> {
+    let def = dycurv_rail::vehicle::load(model).map_err(|e| CliError::Input(Box::new(e)))?;
+    apply(&def, overrides, model)
 }
 
 /// `def` with the vehicle's `overrides` applied, in order (those of the scenario are left

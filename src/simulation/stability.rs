@@ -129,8 +129,7 @@ fn tangent_vehicle(
     free_centre_plates: bool,
     overrides: &[Override],
 ) -> Result<(dycurv_multibody::Model, vehicle::VehicleParts), CliError> {
-    let def = vehicle::load(vehicle_path).map_err(input_err)?;
-    let mut def = super::overrides::apply(&def, overrides, vehicle_path)?;
+    let mut def = super::overrides::load_vehicle(vehicle_path, overrides)?;
     if free_centre_plates {
         def.truck.secondary.yaw = SecondaryYawDef::Free;
     }

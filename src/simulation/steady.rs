@@ -183,8 +183,7 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
             case.superelevation
         )));
     }
-    let def = vehicle::load(vehicle_path).map_err(input_err)?;
-    let def = super::overrides::apply(&def, &case.overrides, vehicle_path)?;
+    let def = super::overrides::load_vehicle(vehicle_path, &case.overrides)?;
     let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
     let opts = BuildOptions {
         locate_friction_kinks: true,

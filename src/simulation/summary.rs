@@ -470,12 +470,7 @@ pub fn write_outputs_as(
         }),
         model: model_path.into(),
         scenario: run.scenario.path.display().to_string(),
-        overrides: run
-            .scenario
-            .overrides
-            .iter()
-            .map(|o| o.to_string())
-            .collect(),
+        overrides: super::overrides::labels(&run.scenario.overrides),
         flanging_wheel: FlangingWheel {
             lateral_force: sp(steady_peak(t, &lat, from), Quantity::Force),
             l_over_v: steady_peak(t, &lv, from),
