@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+
 fn dycurv(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_dycurv"))
         .args(args)
@@ -1046,16 +1048,13 @@ fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
     let dir = scratch("set-vary");
     std::fs::create_dir_all(&dir).unwrap();
     let model = "models/conventional-new-aar.ron";
+    let five = "models/scenarios/curve-entry-5deg.ron";
+    // `dycurv run` with `args` into `dir/out`, its summary
     let summary = |args: &[&str], out: &str| -> serde_json::Value {
         let out = dir.join(out);
         let mut all = vec!["run"];
         all.extend_from_slice(args);
-        all.extend_from_slice(&[
-            "--scenario",
-            "models/scenarios/curve-entry-5deg.ron",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        all.extend_from_slice(&["--out", out.to_str().unwrap()]);
         let o = dycurv(&all);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
@@ -1065,20 +1064,20 @@ fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
             .as_f64()
             .unwrap()
     };
-    let base = summary(&[model], "base");
-    let set = summary(&[model, "--set", "truck.primary.kx=270000"], "set");
+    let base = summary(&[model, "--scenario", five], "base");
+    let set = summary(
+        &[
+            model,
+            "--scenario",
+            five,
+            "--set",
+            "truck.primary.kx=270000",
+        ],
+        "set",
+    );
     // the same change written into a copy of the file
-    let profiles = std::fs::canonicalize("profiles").unwrap();
-    let edited = std::fs::read_to_string(model)
-        .unwrap()
-        .replace("kx: 135000.0", "kx: 270000.0")
-        .replace(
-            "Spec(\"../profiles/",
-            &format!("Spec(\"{}/", profiles.display()),
-        );
-    let file = dir.join("stiff.ron");
-    std::fs::write(&file, edited).unwrap();
-    let from_file = summary(&[file.to_str().unwrap()], "file");
+    let file = common::model_variant(model, "set-vary-stiff", &[("kx: 135000.0", "kx: 270000.0")]);
+    let from_file = summary(&[file.to_str().unwrap(), "--scenario", five], "file");
     assert_eq!(set["flanging_wheel"], from_file["flanging_wheel"]);
     assert_eq!(set["contact_work"], from_file["contact_work"]);
     assert_eq!(
@@ -1093,29 +1092,18 @@ fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
         force(&base)
     );
     // a scenario number likewise: `scenario.speed` is the scenario file with that speed
-    let scn = std::fs::read_to_string("models/scenarios/curve-entry-5deg.ron").unwrap();
+    let scn = std::fs::read_to_string(five).unwrap();
     assert!(scn.contains("speed: 60.0,"));
     let fast_file = dir.join("fast.ron");
     std::fs::write(&fast_file, scn.replace("speed: 60.0,", "speed: 70.0,")).unwrap();
-    let fast = |args: &[&str], out: &str| -> serde_json::Value {
-        let out = dir.join(out);
-        let mut all = vec!["run", model];
-        all.extend_from_slice(args);
-        all.extend_from_slice(&["--out", out.to_str().unwrap()]);
-        let o = dycurv(&all);
-        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
-    };
-    let by_set = fast(
-        &[
-            "--scenario",
-            "models/scenarios/curve-entry-5deg.ron",
-            "--set",
-            "scenario.speed=70",
-        ],
+    let by_set = summary(
+        &[model, "--scenario", five, "--set", "scenario.speed=70"],
         "fast-set",
     );
-    let by_file = fast(&["--scenario", fast_file.to_str().unwrap()], "fast-file");
+    let by_file = summary(
+        &[model, "--scenario", fast_file.to_str().unwrap()],
+        "fast-file",
+    );
     assert_eq!(by_set["flanging_wheel"], by_file["flanging_wheel"]);
     // above the 60 ft/s balance speed of the 5 degree curve the flanging force is larger
     assert!(
