@@ -1,6 +1,6 @@
 //! Regenerates the README's curvature-study table: the report's Table 3.2 layout (leading outer
 //! wheel lateral force and work, steady state, peak and the peak's increase over the steady
-//! value) for the six baseline cars entering 2.5, 5, 10 and 20 degree curves through the
+//! value, and the force's peak low-pass filtered at 20 Hz) for the six baseline cars entering 2.5, 5, 10 and 20 degree curves through the
 //! baseline 150 ft spiral at the balance speeds of Table 3.1 (90, 60, 45 and 30 ft/s, 6 in
 //! superelevation), with CVODE. The report gives Table 3.2 for the conventional car with new
 //! wheels only; its 2.5 and 5 degree rows are withheld from our copy, and its 10 degree row is
@@ -33,9 +33,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ];
     println!(
         "| car | curve (deg) | force steady (lb) | force peak (lb) | increase | \
-         work steady (ft-lb/ft) | work peak (ft-lb/ft) | increase | ws1 meets the flange (s) | settled |"
+         force peak, 20 Hz (lb) | work steady (ft-lb/ft) | work peak (ft-lb/ft) | increase | \
+         ws1 meets the flange (s) | settled |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|");
     for (model, label) in cars {
         for (degree, scenario_file) in curves {
             let scn = scenario::load(Path::new(scenario_file))?;
@@ -55,10 +56,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .unwrap_or_else(|| "never".into());
             let pct = |peak: f64, steady: f64| 100.0 * (peak - steady) / steady;
             println!(
-                "| {label} | {degree} | {:.0} | {:.0} | {:.0} % | {:.1} | {:.1} | {:.0} % | {flange} | {} |",
+                "| {label} | {degree} | {:.0} | {:.0} | {:.0} % | {:.0} | {:.1} | {:.1} | {:.0} % | {flange} | {} |",
                 f.steady_state,
                 f.peak,
                 pct(f.peak, f.steady_state),
+                f.peak_lowpass,
                 w.steady_state,
                 w.peak,
                 pct(w.peak, w.steady_state),

@@ -68,8 +68,9 @@ enum Command {
     /// Writes time histories of wheelset displacements, angles of attack, wheel/rail forces
     /// and contact work, a summary (steady values in the curve and peaks, contact events,
     /// running-safety maxima: L/V, Nadal's derailment quotient, track shift force,
-    /// unloading), and plots with the track sections shaded. A wheel lifting off its rail
-    /// ends the run (exit 3), keeping the results up to that instant.
+    /// unloading; every maximum also from forces low-pass filtered at the scenario's
+    /// lowpass_cutoff, 20 Hz by default), and plots with the track sections shaded. A wheel
+    /// lifting off its rail ends the run (exit 3), keeping the results up to that instant.
     ///
     /// Example: dycurv run models/conventional-new-aar.ron --scenario
     /// models/scenarios/curve-entry-10deg.ron --out out/curve-entry

@@ -1162,6 +1162,22 @@ fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
     assert!(!out.exists());
     let o = dycurv(&["run", model, "--set", "truck.primary.kx=1,2"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    // a filter cut-off the 5 ms output grid cannot carry (its Nyquist frequency is 100 Hz)
+    let out = dir.join("fast-filter");
+    let o = dycurv(&[
+        "run",
+        model,
+        "--set",
+        "scenario.lowpass_cutoff=150",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("lowpass_cutoff") && err.contains("100 Hz") && !out.exists(),
+        "{err}"
+    );
     // a scenario path where there is no scenario file
     let o = dycurv(&[
         "stability",

@@ -675,3 +675,58 @@ fn compliant_flange_contact_approaches_the_rigid_one() {
         "overlap {overlap} m"
     );
 }
+
+/// The filtered maxima (`peak_lowpass`, `maxima_lowpass`, 20 Hz) keep a maximum that builds up
+/// over seconds and cut down the spike of a flange impact. On the baseline 10 degree entry the
+/// flanging force peaks quasi-statically about 1 s after the spiral (the rear truck still in
+/// it), so its filtered peak equals the computed one in value and time. On the 2.5 degree
+/// entry at 90 ft/s the leading wheel strikes its flange: the computed peak lies within 10 ms
+/// of the contact (the wheelset rebounding on the rail spring), and a 20 Hz filter, whose
+/// impulse response spreads over some 25 ms, must leave well under 80 % of it; what it keeps
+/// must still reach the slowly varying force away from the impact, and the filtered maxima of
+/// the wheelset must hold the same filtered force.
+#[test]
+fn filtered_maxima_keep_slow_peaks_and_cut_flange_impact_spikes() {
+    let model = "models/conventional-new-aar.ron";
+    let (_, s) = run(model, SolverChoice::Cvode);
+    let f = &s.flanging_wheel.lateral_force;
+    assert_eq!(s.lowpass["cutoff_hz"].as_f64(), Some(20.0));
+    assert!(f.t_peak > first_lead_flange_contact(&s) + 2.0, "{f:?}");
+    assert!(within(f.peak_lowpass, f.peak, 2e-3), "{f:?}");
+    assert!((f.t_peak_lowpass - f.t_peak).abs() < 0.02, "{f:?}");
+
+    let data = common::simulate_file(
+        model,
+        Path::new("models/scenarios/curve-entry-2.5deg.ron"),
+        SolverChoice::Cvode,
+    );
+    let s = common::summarise(&data, "lowpass-2.5deg");
+    let f = &s.flanging_wheel.lateral_force;
+    let contact = first_lead_flange_contact(&s);
+    assert!(
+        f.t_peak >= contact && f.t_peak < contact + 0.01,
+        "peak at {} s, contact at {contact} s",
+        f.t_peak
+    );
+    assert!(f.peak_lowpass < 0.8 * f.peak, "{f:?}");
+    let k = data
+        .channel("ws1.contact.left.lateral_force")
+        .expect("channel");
+    let away = data
+        .times
+        .iter()
+        .zip(&data.channels)
+        .filter(|(t, _)| (**t - contact).abs() > 0.1)
+        .map(|(_, c)| c[k])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let away = dycurv_multibody::units::UnitSystem::Us
+        .from_si(away, dycurv_multibody::units::Quantity::Force);
+    assert!(
+        f.peak_lowpass > away && f.peak_lowpass > f.steady_state,
+        "filtered peak {} against {away} lb away from the impact",
+        f.peak_lowpass
+    );
+    let m = &s.wheelsets[0].maxima_lowpass;
+    assert!(within(m.lateral_force, f.peak_lowpass, 1e-9), "{m:?}");
+    assert!(m.lateral_force < s.wheelsets[0].maxima.lateral_force);
+}

@@ -39,6 +39,9 @@ pub struct BatchRow {
     pub force_peak: Option<f64>,
     /// Time of that peak (s).
     pub t_force_peak: Option<f64>,
+    /// Peak of the low-pass filtered flanging wheel lateral force (the scenario's
+    /// `lowpass_cutoff`, see `summary.json`'s `lowpass`).
+    pub force_peak_lowpass: Option<f64>,
     /// Largest L/V of the flanging wheel.
     pub l_over_v_peak: Option<f64>,
     /// Largest derailment quotient (L/V over Nadal's limit) of any wheel over the run.
@@ -295,6 +298,7 @@ fn run_case(
         row.force_steady = Some(f.steady_state);
         row.force_peak = Some(f.peak);
         row.t_force_peak = Some(f.t_peak);
+        row.force_peak_lowpass = Some(f.peak_lowpass);
         row.l_over_v_peak = Some(s.flanging_wheel.l_over_v.peak);
         row.nadal_ratio_max = s
             .wheelsets
@@ -346,6 +350,7 @@ impl BatchRow {
             force_steady: None,
             force_peak: None,
             t_force_peak: None,
+            force_peak_lowpass: None,
             l_over_v_peak: None,
             nadal_ratio_max: None,
             work_steady: None,
@@ -366,14 +371,14 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
     let mut s = format!(
         "model,scenario,parameters,solver,status,settled,force_steady [{fu}],force_peak [{fu}],t_force_peak [s],\
-         l_over_v_peak [1],nadal_ratio_max [1],work_steady [{wu}],work_peak [{wu}],\
+         force_peak_lowpass [{fu}],l_over_v_peak [1],nadal_ratio_max [1],work_steady [{wu}],work_peak [{wu}],\
          vehicle_work_steady [{wu}],\
          first_flange_contact [s],wall_time [s],folder,message\n"
     );
     let q = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             q(&r.model),
             q(&r.scenario),
             q(&r.parameters),
@@ -383,6 +388,7 @@ fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
             opt(r.force_steady, 3),
             opt(r.force_peak, 3),
             opt(r.t_force_peak, 4),
+            opt(r.force_peak_lowpass, 3),
             opt(r.l_over_v_peak, 4),
             opt(r.nadal_ratio_max, 4),
             opt(r.work_steady, 4),
@@ -407,8 +413,9 @@ fn markdown(rows: &[BatchRow], fu: &str, wu: &str) -> String {
     };
     let mut s = format!(
         "| model | scenario |{ph} status | settled | force steady [{fu}] | force peak [{fu}] | \
-         L/V peak | L/V / Nadal | work steady [{wu}] | work peak [{wu}] | flange contact [s] |\n\
-         |---|---|{pr}---|---|---:|---:|---:|---:|---:|---:|---:|\n"
+         force peak, low-pass [{fu}] | L/V peak | L/V / Nadal | work steady [{wu}] | \
+         work peak [{wu}] | flange contact [s] |\n\
+         |---|---|{pr}---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     );
     for r in rows {
         let p = if varied {
@@ -417,13 +424,14 @@ fn markdown(rows: &[BatchRow], fu: &str, wu: &str) -> String {
             String::new()
         };
         s.push_str(&format!(
-            "| {} | {} |{p} {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} |{p} {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             stem(Path::new(&r.model)),
             stem(Path::new(&r.scenario)),
             r.status,
             r.settled.map(|b| b.to_string()).unwrap_or_default(),
             opt(r.force_steady, 0),
             opt(r.force_peak, 0),
+            opt(r.force_peak_lowpass, 0),
             opt(r.l_over_v_peak, 3),
             opt(r.nadal_ratio_max, 3),
             opt(r.work_steady, 1),

@@ -4,6 +4,7 @@
 pub mod batch;
 pub mod command;
 pub mod compare;
+pub mod lowpass;
 pub mod overrides;
 pub mod scenario;
 pub mod stability;

@@ -56,6 +56,11 @@ pub struct ScenarioDef {
     /// seconds of the run, all with every vehicle station in the constant-radius curve.
     #[serde(default = "default_settle")]
     pub steady_window: f64,
+    /// Cut-off frequency (Hz) of the low-pass filter the summary's filtered maxima are taken
+    /// from (`peak_lowpass`, `maxima_lowpass`; see `simulation::lowpass`). The same in every
+    /// unit system.
+    #[serde(default = "default_lowpass")]
+    pub lowpass_cutoff: f64,
 }
 
 fn default_interval() -> f64 {
@@ -69,6 +74,9 @@ fn default_max_order() -> usize {
 }
 fn default_settle() -> f64 {
     1.0
+}
+fn default_lowpass() -> f64 {
+    super::lowpass::DEFAULT_CUTOFF_HZ
 }
 
 /// A scenario converted to SI.
@@ -241,6 +249,7 @@ pub fn from_def(def: ScenarioDef, path: &Path) -> Result<Scenario, CliError> {
         ("output_interval", def.output_interval),
         ("rtol", def.rtol),
         ("steady_window", def.steady_window),
+        ("lowpass_cutoff", def.lowpass_cutoff),
     ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(CliError::Model {
@@ -250,6 +259,20 @@ pub fn from_def(def: ScenarioDef, path: &Path) -> Result<Scenario, CliError> {
                 message: format!("must be positive, got {v}"),
             });
         }
+    }
+    if def.lowpass_cutoff > 0.5 / def.output_interval {
+        return Err(CliError::Model {
+            path: Some(path.to_path_buf()),
+            line: None,
+            field: "lowpass_cutoff".into(),
+            message: format!(
+                "{} Hz is above the output's Nyquist frequency, {} Hz (the history is sampled \
+                 every output_interval = {} s)",
+                def.lowpass_cutoff,
+                0.5 / def.output_interval,
+                def.output_interval
+            ),
+        });
     }
     if def.steady_window > def.duration {
         return Err(CliError::Model {

@@ -1,6 +1,7 @@
 //! The curving summary of a run (what an engineer looks at), and its files: time histories,
 //! `summary.json`, plots in the manner of the report's Figures 3.1 and 3.2.
 
+use super::lowpass::{self, LowPass};
 use super::RunData;
 use crate::error::CliError;
 use crate::output::RunDir;
@@ -43,6 +44,11 @@ pub struct SteadyPeak {
     pub peak: f64,
     /// Time of the peak (s).
     pub t_peak: f64,
+    /// Largest value of the low-pass filtered history (see `Summary::lowpass`): without the
+    /// milliseconds-long spikes of a rigid flange impact on massless rails.
+    pub peak_lowpass: f64,
+    /// Time of that (s).
+    pub t_peak_lowpass: f64,
 }
 
 /// Per-wheelset steady values.
@@ -59,6 +65,10 @@ pub struct WheelsetSummary {
     pub angle_of_attack_ss_deg: f64,
     /// Running-safety maxima over the whole run.
     pub maxima: WheelsetMaxima,
+    /// The same from the low-pass filtered wheel forces (see `Summary::lowpass`; L/V as the
+    /// ratio of the filtered forces): the values a running-safety assessment of measured
+    /// forces compares with its limits.
+    pub maxima_lowpass: WheelsetMaxima,
 }
 
 /// Extremes of a wheelset's wheel/rail forces over the whole run (the quantities of
@@ -152,6 +162,8 @@ pub struct Summary {
     pub wheelsets: Vec<WheelsetSummary>,
     /// Contact events.
     pub events: Vec<ContactEvent>,
+    /// The low-pass filter of the `*_lowpass` maxima: cut-off, kind, grid.
+    pub lowpass: serde_json::Value,
     /// How steady state was decided, and whether the run met it.
     pub steady_state: serde_json::Value,
     /// Solver statistics.
@@ -193,25 +205,71 @@ fn series(run: &RunData, f: impl Fn(&[f64], &[f64]) -> f64) -> Vec<f64> {
         .collect()
 }
 
-fn steady_peak(t: &[f64], v: &[f64], from: usize) -> SteadyPeak {
-    let mut peak = f64::NEG_INFINITY;
-    let mut tp = 0.0;
-    for (a, b) in t.iter().zip(v) {
-        if *b > peak {
-            peak = *b;
-            tp = *a;
+/// The time average of `v` from sample `from` on (the samples are denser after events); a
+/// window of one sample, or none (a run that stopped early), gives the last value.
+fn steady_mean(t: &[f64], v: &[f64], from: usize) -> f64 {
+    let from = from.min(v.len());
+    super::time_mean(&t[from.min(t.len())..], &v[from..])
+        .unwrap_or_else(|| v.last().copied().unwrap_or(0.0))
+}
+
+/// Steady value from sample `from` on, and the peaks of `v` as recorded and filtered by `lp`.
+fn steady_peak(t: &[f64], v: &[f64], from: usize, lp: &LowPass) -> SteadyPeak {
+    let (peak, t_peak) = lowpass::maximum(t, v);
+    let (peak_lowpass, t_peak_lowpass) = lowpass::maximum(lp.times(), &lp.apply(v));
+    SteadyPeak {
+        steady_state: steady_mean(t, v, from),
+        peak,
+        t_peak,
+        peak_lowpass,
+        t_peak_lowpass,
+    }
+}
+
+/// A wheelset's running-safety maxima from its wheels' lateral forces `y` and vertical forces
+/// `q` (left, right; SI) at the times `t`, with the wheels' Nadal limits.
+fn wheelset_maxima(t: &[f64], y: [&[f64]; 2], q: [&[f64]; 2], nadal: [f64; 2]) -> WheelsetMaxima {
+    // time mean (the dense rows after a mode change must not weigh)
+    let load: Vec<f64> = q[0].iter().zip(q[1]).map(|(a, b)| 0.5 * (a + b)).collect();
+    let q_mean = super::time_mean(t, &load)
+        .or_else(|| load.first().copied())
+        .unwrap_or(0.0);
+    let mut mx = WheelsetMaxima {
+        lateral_force: f64::NEG_INFINITY,
+        l_over_v: f64::NEG_INFINITY,
+        t_l_over_v: 0.0,
+        track_shift_force: 0.0,
+        vertical_force_min: f64::INFINITY,
+        unloading: f64::NEG_INFINITY,
+        nadal_ratio: 0.0,
+        t_nadal_ratio: 0.0,
+        nadal_limit: 0.0,
+    };
+    for (k, &tk) in t.iter().enumerate() {
+        let (yl, yr, ql, qr) = (y[0][k], y[1][k], q[0][k], q[1][k]);
+        // as the contact element's L/V channel
+        let ratio = |y: f64, q: f64| if q.abs() > 0.0 { y / q } else { 0.0 };
+        let (lvl, lvr) = (ratio(yl, ql), ratio(yr, qr));
+        mx.lateral_force = mx.lateral_force.max(yl).max(yr);
+        if lvl.max(lvr) > mx.l_over_v {
+            mx.l_over_v = lvl.max(lvr);
+            mx.t_l_over_v = tk;
+        }
+        mx.track_shift_force = mx.track_shift_force.max((yl - yr).abs());
+        let qmin = ql.min(qr);
+        mx.vertical_force_min = mx.vertical_force_min.min(qmin);
+        if q_mean > 0.0 {
+            mx.unloading = mx.unloading.max(1.0 - qmin / q_mean);
+        }
+        for (lv, lim) in [(lvl, nadal[0]), (lvr, nadal[1])] {
+            if lim > 0.0 && lv / lim > mx.nadal_ratio {
+                mx.nadal_ratio = lv / lim;
+                mx.t_nadal_ratio = tk;
+                mx.nadal_limit = lim;
+            }
         }
     }
-    let from = from.min(v.len());
-    // the time average over the window (the samples are denser after events); a window of
-    // one sample, or none (a run that stopped early), reports the last value
-    let ss = super::time_mean(&t[from.min(t.len())..], &v[from..])
-        .unwrap_or_else(|| v.last().copied().unwrap_or(0.0));
-    SteadyPeak {
-        steady_state: ss,
-        peak,
-        t_peak: tp,
-    }
+    mx
 }
 
 /// The display quantity of an ODE state, from its name (rates, angles, small lengths).
@@ -293,6 +351,7 @@ pub fn write_outputs_as(
     let lv_ch = ch(run, &format!("ws1.contact.{outer_side}.l_over_v"))?;
     let lat = series(run, |c, _| c[lat_ch]);
     let lv = series(run, |c, _| c[lv_ch]);
+    let lp = LowPass::new(t, run.scenario.def.lowpass_cutoff).map_err(CliError::Internal)?;
     let work_of = |ws: &str, side: &str| -> Result<usize, CliError> {
         ch(run, &format!("{ws}.contact.{side}.work"))
     };
@@ -331,7 +390,7 @@ pub fn write_outputs_as(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(*v), b.max(*v))
         });
-    let mean = steady_peak(t, &lat, from).steady_state;
+    let mean = steady_mean(t, &lat, from);
     let tolerance = (SETTLED_FORCE_FRACTION * mean.abs()).max(SETTLED_LOAD_FRACTION * wheel_load);
     // the window must hold samples to judge by: at least two, spanning half of it or more
     let tw = &t[from.min(t.len())..];
@@ -345,6 +404,14 @@ pub fn write_outputs_as(
         steady_state: f(s.steady_state, q),
         peak: f(s.peak, q),
         t_peak: s.t_peak,
+        peak_lowpass: f(s.peak_lowpass, q),
+        t_peak_lowpass: s.t_peak_lowpass,
+    };
+    let maxima_in_units = |mut m: WheelsetMaxima| {
+        m.lateral_force = f(m.lateral_force, Quantity::Force);
+        m.track_shift_force = f(m.track_shift_force, Quantity::Force);
+        m.vertical_force_min = f(m.vertical_force_min, Quantity::Force);
+        m
     };
     let mut wheelsets = Vec::new();
     for w in &ws_names {
@@ -356,55 +423,19 @@ pub fn write_outputs_as(
             .ok_or_else(|| CliError::Internal(format!("missing state {w}.yaw")))?;
         let y = series(run, |_, s| outer * s[iy]);
         let a = series(run, |_, s| outer * s[ip]);
-        let yss = steady_peak(t, &y, from).steady_state;
-        let ass = steady_peak(t, &a, from).steady_state;
+        let yss = steady_mean(t, &y, from);
+        let ass = steady_mean(t, &a, from);
         let c = |side: &str, q: &str| ch(run, &format!("{w}.contact.{side}.{q}"));
         let (ll, lr) = (c("left", "lateral_force")?, c("right", "lateral_force")?);
         let (vl, vr) = (c("left", "vertical_force")?, c("right", "vertical_force")?);
-        let (ql, qr) = (c("left", "l_over_v")?, c("right", "l_over_v")?);
-        let [nl, nr] = run.parts.nadal_limit;
-        // time mean (the dense rows after a mode change must not weigh)
-        let q = series(run, |x, _| 0.5 * (x[vl] + x[vr]));
-        let q_mean = super::time_mean(t, &q)
-            .or_else(|| q.first().copied())
-            .unwrap_or(0.0);
-        let mut mx = WheelsetMaxima {
-            lateral_force: f64::NEG_INFINITY,
-            l_over_v: f64::NEG_INFINITY,
-            t_l_over_v: 0.0,
-            track_shift_force: 0.0,
-            vertical_force_min: f64::INFINITY,
-            unloading: f64::NEG_INFINITY,
-            nadal_ratio: 0.0,
-            t_nadal_ratio: 0.0,
-            nadal_limit: 0.0,
-        };
-        for (x, &tk) in run.channels.iter().zip(t) {
-            mx.lateral_force = mx.lateral_force.max(x[ll]).max(x[lr]);
-            let lv = x[ql].max(x[qr]);
-            if lv > mx.l_over_v {
-                mx.l_over_v = lv;
-                mx.t_l_over_v = tk;
-            }
-            mx.track_shift_force = mx.track_shift_force.max((x[ll] - x[lr]).abs());
-            let qmin = x[vl].min(x[vr]);
-            mx.vertical_force_min = mx.vertical_force_min.min(qmin);
-            if q_mean > 0.0 {
-                mx.unloading = mx.unloading.max(1.0 - qmin / q_mean);
-            }
-            for (lv, lim) in [(x[ql], nl), (x[qr], nr)] {
-                if lim > 0.0 && lv / lim > mx.nadal_ratio {
-                    mx.nadal_ratio = lv / lim;
-                    mx.t_nadal_ratio = tk;
-                    mx.nadal_limit = lim;
-                }
-            }
-        }
-        mx.lateral_force = f(mx.lateral_force, Quantity::Force);
-        mx.track_shift_force = f(mx.track_shift_force, Quantity::Force);
-        mx.vertical_force_min = f(mx.vertical_force_min, Quantity::Force);
+        let [yl, yr, ql, qr] = [ll, lr, vl, vr].map(|i| series(run, |x, _| x[i]));
+        let nadal = run.parts.nadal_limit;
+        let mx = wheelset_maxima(t, [&yl, &yr], [&ql, &qr], nadal);
+        let [yl, yr, ql, qr] = [&yl, &yr, &ql, &qr].map(|v| lp.apply(v));
+        let mx_lp = wheelset_maxima(lp.times(), [&yl, &yr], [&ql, &qr], nadal);
         wheelsets.push(WheelsetSummary {
-            maxima: mx,
+            maxima: maxima_in_units(mx),
+            maxima_lowpass: maxima_in_units(mx_lp),
             name: w.clone(),
             lateral_excursion_ss: f(yss, Quantity::SmallLength),
             angle_of_attack_ss: f(ass, Quantity::Angle),
@@ -472,16 +503,31 @@ pub fn write_outputs_as(
         scenario: run.scenario.path.display().to_string(),
         overrides: super::overrides::labels(&run.scenario.overrides),
         flanging_wheel: FlangingWheel {
-            lateral_force: sp(steady_peak(t, &lat, from), Quantity::Force),
-            l_over_v: steady_peak(t, &lv, from),
+            lateral_force: sp(steady_peak(t, &lat, from, &lp), Quantity::Force),
+            l_over_v: steady_peak(t, &lv, from, &lp),
         },
         contact_work: WorkSummary {
-            leading_outer_wheel: sp(steady_peak(t, &work_lo, from), Quantity::WorkPerDistance),
-            front_truck: sp(steady_peak(t, &work_truck, from), Quantity::WorkPerDistance),
-            vehicle: sp(steady_peak(t, &work_veh, from), Quantity::WorkPerDistance),
+            leading_outer_wheel: sp(
+                steady_peak(t, &work_lo, from, &lp),
+                Quantity::WorkPerDistance,
+            ),
+            front_truck: sp(
+                steady_peak(t, &work_truck, from, &lp),
+                Quantity::WorkPerDistance,
+            ),
+            vehicle: sp(
+                steady_peak(t, &work_veh, from, &lp),
+                Quantity::WorkPerDistance,
+            ),
         },
         wheelsets,
         events,
+        lowpass: serde_json::json!({
+            "cutoff_hz": lp.cutoff_hz(),
+            "filter": "second-order Butterworth low-pass run forwards and backwards (zero phase; magnitude 1/(1+(f/fc)^4), -6 dB at the cut-off), on the history interpolated linearly onto a uniform grid",
+            "grid_step_s": lp.times().get(1).map_or(0.0, |t1| t1 - lp.times()[0]),
+            "applies_to": "peak_lowpass of every steady/peak quantity, and wheelsets[].maxima_lowpass",
+        }),
         steady_state: serde_json::json!({
             "criterion": "mean over the last steady_window seconds; settled when every wheelset is in the main (last constant-radius) curve for the whole window and the flanging force varies over it by at most 2 % of its mean or 0.5 % of the flanging wheelset's mean wheel load, whichever is larger",
             "window_s": run.scenario.def.steady_window,
@@ -623,6 +669,14 @@ pub fn write_outputs_as(
         &lat.iter()
             .map(|v| f(*v, Quantity::Force))
             .collect::<Vec<_>>(),
+    )
+    .series_xy(
+        format!("low-pass {} Hz", lp.cutoff_hz()),
+        lp.times(),
+        &lp.apply(&lat)
+            .iter()
+            .map(|v| f(*v, Quantity::Force))
+            .collect::<Vec<_>>(),
     );
     let work = Panel::new("Contact work", "time [s]", format!("work [{wu}]"))
         .series_xy(
@@ -729,17 +783,25 @@ pub fn print_summary(s: &Summary) {
     let fu = l["force"].as_str().unwrap_or("");
     let wu = l["work_per_distance"].as_str().unwrap_or("");
     let lu = l["lateral_excursion"].as_str().unwrap_or("");
+    let hz = s.lowpass["cutoff_hz"].as_f64().unwrap_or(0.0);
     println!(
-        "\n{:<40} {:>12} {:>12} {:>8}",
-        "quantity", "steady", "peak", "t_peak"
+        "\n{:<40} {:>12} {:>12} {:>8} {:>12} {:>8}",
+        "quantity",
+        "steady",
+        "peak",
+        "t_peak",
+        format!("peak {hz} Hz"),
+        "t_peak"
     );
     let row = |n: &str, v: &SteadyPeak, u: &str| {
         println!(
-            "{:<40} {:>12.1} {:>12.1} {:>8.3}",
+            "{:<40} {:>12.1} {:>12.1} {:>8.3} {:>12.1} {:>8.3}",
             format!("{n} [{u}]"),
             v.steady_state,
             v.peak,
-            v.t_peak
+            v.t_peak,
+            v.peak_lowpass,
+            v.t_peak_lowpass
         )
     };
     row(
@@ -766,21 +828,29 @@ pub fn print_summary(s: &Summary) {
             w.name, w.lateral_excursion_ss, w.angle_of_attack_ss_deg
         );
     }
-    println!(
-        "\n{:<8} {:>18} {:>8} {:>18} {:>11} {:>12}   (maxima over the run)",
-        "wheelset",
-        format!("lateral [{fu}]"),
-        "L/V",
-        format!("track shift [{fu}]"),
-        "unloading",
-        "L/V / Nadal"
-    );
-    for w in &s.wheelsets {
-        let m = &w.maxima;
+    let filtered = format!("(the same, forces low-pass filtered at {hz} Hz)");
+    for (title, pick) in [("(maxima over the run)", false), (filtered.as_str(), true)] {
         println!(
-            "{:<8} {:>18.1} {:>8.3} {:>18.1} {:>11.3} {:>12.3}",
-            w.name, m.lateral_force, m.l_over_v, m.track_shift_force, m.unloading, m.nadal_ratio
+            "\n{:<8} {:>18} {:>8} {:>18} {:>11} {:>12}   {title}",
+            "wheelset",
+            format!("lateral [{fu}]"),
+            "L/V",
+            format!("track shift [{fu}]"),
+            "unloading",
+            "L/V / Nadal"
         );
+        for w in &s.wheelsets {
+            let m = if pick { &w.maxima_lowpass } else { &w.maxima };
+            println!(
+                "{:<8} {:>18.1} {:>8.3} {:>18.1} {:>11.3} {:>12.3}",
+                w.name,
+                m.lateral_force,
+                m.l_over_v,
+                m.track_shift_force,
+                m.unloading,
+                m.nadal_ratio
+            );
+        }
     }
     println!("\ncontact events:");
     for e in &s.events {

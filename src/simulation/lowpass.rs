@@ -1,0 +1,234 @@
+//! Low-pass filtering of a run's histories for their maxima.
+//!
+//! The model's flange contact is rigid and its rails are massless spring-dampers, so a flange
+//! impact shows as a force spike a few milliseconds long whose height the model does not
+//! represent: it depends on the contact's compliance and the rail's mass, which the model
+//! leaves out (the wheelset rings on the rail spring at about 45 Hz). Measured wheel/rail
+//! forces are low-pass filtered before their maxima are assessed (20 Hz is the cut-off of the
+//! running-safety quantities in EN 14363 and UIC 518), so the summary gives every maximum both
+//! as computed and filtered the same way.
+//!
+//! The filter (a named choice): a second-order Butterworth low-pass (bilinear transform,
+//! prewarped at the cut-off) run forwards and then backwards over the whole history, so that
+//! it has zero phase (a filtered peak keeps its time) and its magnitude response is the
+//! square of the Butterworth's: `1 / (1 + (f/fc)^4)`, -6 dB at the cut-off. Each pass starts
+//! from the filter's steady state at the first value it sees (no start-up transient). The
+//! history is first interpolated linearly onto a uniform grid, at most 1 ms apart and at
+//! least 20 points per cut-off period (the recorded samples are unevenly spaced: denser after
+//! every contact event).
+
+use biquad::{Biquad, Coefficients, DirectForm2Transposed, ToHertz, Type, Q_BUTTERWORTH_F64};
+
+/// Largest spacing of the uniform grid the history is filtered on (s).
+pub const MAX_GRID_STEP: f64 = 1e-3;
+/// Least number of grid points per period of the cut-off frequency.
+pub const POINTS_PER_CUTOFF_PERIOD: f64 = 20.0;
+/// The default cut-off frequency (Hz), that of the running-safety quantities of EN 14363.
+pub const DEFAULT_CUTOFF_HZ: f64 = 20.0;
+
+/// A zero-phase low-pass filter for the histories of one run (one time grid).
+#[derive(Debug, Clone)]
+pub struct LowPass {
+    cutoff_hz: f64,
+    grid: Vec<f64>,
+    /// For each grid time: the recorded sample at or before it and the fraction towards the
+    /// next one.
+    weights: Vec<(usize, f64)>,
+    coefficients: Coefficients<f64>,
+}
+
+impl LowPass {
+    /// A filter at `cutoff_hz` for histories recorded at the times `t` (non-decreasing; a time
+    /// recorded twice, before and after an event, takes the later sample).
+    pub fn new(t: &[f64], cutoff_hz: f64) -> Result<Self, String> {
+        if !(cutoff_hz.is_finite() && cutoff_hz > 0.0) {
+            return Err(format!(
+                "the low-pass cut-off must be a positive frequency, not {cutoff_hz} Hz"
+            ));
+        }
+        if t.iter().any(|x| !x.is_finite()) || t.windows(2).any(|w| w[1] < w[0]) {
+            return Err("the history's times are not finite and non-decreasing".into());
+        }
+        let (t0, t1) = match (t.first(), t.last()) {
+            (Some(&a), Some(&b)) => (a, b),
+            _ => return Err("the history has no samples".into()),
+        };
+        let step_max = MAX_GRID_STEP.min(1.0 / (POINTS_PER_CUTOFF_PERIOD * cutoff_hz));
+        let intervals = ((t1 - t0) / step_max).ceil().max(1.0) as usize;
+        let step = (t1 - t0) / intervals as f64;
+        let grid: Vec<f64> = if t1 > t0 {
+            (0..=intervals).map(|i| t0 + step * i as f64).collect()
+        } else {
+            vec![t0]
+        };
+        let mut weights = Vec::with_capacity(grid.len());
+        let mut k = 0;
+        for &g in &grid {
+            while k + 1 < t.len() && t[k + 1] <= g {
+                k += 1;
+            }
+            let frac = if k + 1 < t.len() {
+                (g - t[k]) / (t[k + 1] - t[k])
+            } else {
+                0.0
+            };
+            weights.push((k, frac));
+        }
+        // a run of a single instant is a constant: any sampling rate above twice the cut-off
+        let fs = if t1 > t0 { 1.0 / step } else { 4.0 * cutoff_hz };
+        let coefficients = Coefficients::<f64>::from_params(
+            Type::LowPass,
+            fs.hz(),
+            cutoff_hz.hz(),
+            Q_BUTTERWORTH_F64,
+        )
+        .map_err(|e| format!("low-pass filter at {cutoff_hz} Hz: {e:?}"))?;
+        Ok(LowPass {
+            cutoff_hz,
+            grid,
+            weights,
+            coefficients,
+        })
+    }
+
+    /// The cut-off frequency (Hz).
+    pub fn cutoff_hz(&self) -> f64 {
+        self.cutoff_hz
+    }
+
+    /// The uniform grid the filtered histories are given on (s).
+    pub fn times(&self) -> &[f64] {
+        &self.grid
+    }
+
+    /// `v` (recorded at the times this filter was made for) interpolated onto the grid and
+    /// filtered forwards and backwards.
+    pub fn apply(&self, v: &[f64]) -> Vec<f64> {
+        let at = |k: usize| v.get(k).or(v.last()).copied().unwrap_or(0.0);
+        let mut x: Vec<f64> = self
+            .weights
+            .iter()
+            .map(|&(k, frac)| {
+                if frac > 0.0 {
+                    at(k) + frac * (at(k + 1) - at(k))
+                } else {
+                    at(k)
+                }
+            })
+            .collect();
+        self.pass(&mut x);
+        x.reverse();
+        self.pass(&mut x);
+        x.reverse();
+        x
+    }
+
+    /// One pass in place, from the filter's steady state at the first value.
+    fn pass(&self, x: &mut [f64]) {
+        let Some(&first) = x.first() else {
+            return;
+        };
+        let c = &self.coefficients;
+        let mut f = DirectForm2Transposed::<f64>::new(*c);
+        // steady state of the transposed direct form 2 at a constant input equal to its output
+        f.s2 = (c.b2 - c.a2) * first;
+        f.s1 = (c.b1 - c.a1) * first + f.s2;
+        for v in x.iter_mut() {
+            *v = f.run(*v);
+        }
+    }
+}
+
+/// The largest value of `v` and the time of its first occurrence (`-inf` and 0 for no values).
+pub fn maximum(t: &[f64], v: &[f64]) -> (f64, f64) {
+    let mut peak = (f64::NEG_INFINITY, 0.0);
+    for (&tk, &vk) in t.iter().zip(v) {
+        if vk > peak.0 {
+            peak = (vk, tk);
+        }
+    }
+    peak
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn uniform(dt: f64, n: usize) -> Vec<f64> {
+        (0..n).map(|i| i as f64 * dt).collect()
+    }
+
+    /// Amplitude of a filtered sine, away from the ends.
+    fn gain(f: f64, fc: f64) -> f64 {
+        let t = uniform(1e-3, 4001);
+        let v: Vec<f64> = t.iter().map(|x| (2.0 * PI * f * x).sin()).collect();
+        let lp = LowPass::new(&t, fc).unwrap();
+        let y = lp.apply(&v);
+        let n = y.len();
+        y[n / 4..3 * n / 4]
+            .iter()
+            .fold(0.0_f64, |a, b| a.max(b.abs()))
+    }
+
+    #[test]
+    fn the_magnitude_response_is_the_squared_butterworth() {
+        // 1 / (1 + (f/fc)^4): pass band, cut-off (-6 dB), stop band; the bilinear transform's
+        // warping is below 0.2 % at these frequencies and 1 kHz
+        for (f, tol) in [(2.0, 1e-3), (10.0, 5e-3), (20.0, 1e-2)] {
+            let expect = 1.0 / (1.0 + (f / 20.0_f64).powi(4));
+            let g = gain(f, 20.0);
+            assert!((g - expect).abs() < tol, "{f} Hz: {g} against {expect}");
+        }
+        let g = gain(100.0, 20.0);
+        assert!(g < 2.0 / (1.0 + 5.0_f64.powi(4)), "100 Hz: {g}");
+    }
+
+    #[test]
+    fn constants_pass_unchanged_and_a_slow_pulse_keeps_its_peak_and_time() {
+        let t = uniform(5e-3, 2001);
+        let lp = LowPass::new(&t, 20.0).unwrap();
+        for y in lp.apply(&vec![3.5; t.len()]) {
+            assert!((y - 3.5).abs() < 1e-12);
+        }
+        // a Gaussian pulse 0.2 s wide: its spectrum lies far below 20 Hz
+        let v: Vec<f64> = t
+            .iter()
+            .map(|x| (-((x - 4.0) / 0.2).powi(2)).exp())
+            .collect();
+        let (p, tp) = maximum(lp.times(), &lp.apply(&v));
+        assert!((p - 1.0).abs() < 1e-3, "{p}");
+        assert!((tp - 4.0).abs() <= 1e-3, "{tp}");
+    }
+
+    #[test]
+    fn a_spike_of_a_few_milliseconds_is_cut_down_and_uneven_samples_are_resampled() {
+        // an impact-like half sine of 5 ms on a constant, sampled every 5 ms except 0.5 ms
+        // around the spike, one time recorded twice (before and after an event)
+        let mut t: Vec<f64> = uniform(5e-3, 200);
+        t.extend((0..=20).map(|i| 1.0 + i as f64 * 5e-4));
+        t.push(1.0);
+        t.sort_by(f64::total_cmp);
+        let v: Vec<f64> = t
+            .iter()
+            .map(|&x| {
+                let u = (x - 1.0) / 5e-3;
+                1.0 + if (0.0..=1.0).contains(&u) {
+                    (PI * u).sin()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let lp = LowPass::new(&t, 20.0).unwrap();
+        let (p, _) = maximum(lp.times(), &lp.apply(&v));
+        // the half sine's area is 2 A T / pi; a 20 Hz filter spreads it over about 1/(2 fc)
+        assert!(p > 1.05 && p < 1.5, "filtered peak {p}");
+        assert!(LowPass::new(&t, 0.0).is_err());
+        assert!(LowPass::new(&[1.0, 0.5], 20.0).is_err());
+        assert!(LowPass::new(&[], 20.0).is_err());
+        // one instant: a constant
+        let one = LowPass::new(&[2.0], 20.0).unwrap().apply(&[7.0]);
+        assert!(one.len() == 1 && (one[0] - 7.0).abs() < 1e-12, "{one:?}");
+    }
+}
