@@ -123,6 +123,28 @@ impl LowPass {
         x
     }
 
+    /// A history `filtered` on this filter's grid (an output of [`LowPass::apply`]),
+    /// interpolated linearly at the times `t` (e.g. the recorded ones, for a plot with as
+    /// many points as the history's).
+    pub fn at_times(&self, filtered: &[f64], t: &[f64]) -> Vec<f64> {
+        let g = &self.grid;
+        let (Some(&g0), Some(&last)) = (g.first(), filtered.last()) else {
+            return vec![0.0; t.len()];
+        };
+        let step = if g.len() > 1 { g[1] - g0 } else { 0.0 };
+        t.iter()
+            .map(|&x| {
+                if step <= 0.0 || x >= g0 + step * (filtered.len() - 1) as f64 {
+                    return if x <= g0 { filtered[0] } else { last };
+                }
+                let u = ((x - g0) / step).max(0.0);
+                let k = (u.floor() as usize).min(filtered.len() - 2);
+                let frac = u - k as f64;
+                filtered[k] + frac * (filtered[k + 1] - filtered[k])
+            })
+            .collect()
+    }
+
     /// One pass in place, from the filter's steady state at the first value.
     fn pass(&self, x: &mut [f64]) {
         let Some(&first) = x.first() else {
@@ -196,9 +218,14 @@ mod tests {
             .iter()
             .map(|x| (-((x - 4.0) / 0.2).powi(2)).exp())
             .collect();
-        let (p, tp) = maximum(lp.times(), &lp.apply(&v));
+        let y = lp.apply(&v);
+        let (p, tp) = maximum(lp.times(), &y);
         assert!((p - 1.0).abs() < 1e-3, "{p}");
         assert!((tp - 4.0).abs() <= 1e-3, "{tp}");
+        // back at the recorded times it is the pulse again
+        for (a, b) in lp.at_times(&y, &t).iter().zip(&v) {
+            assert!((a - b).abs() < 1e-3, "{a} against {b}");
+        }
     }
 
     #[test]

@@ -672,8 +672,8 @@ pub fn write_outputs_as(
     )
     .series_xy(
         format!("low-pass {} Hz", lp.cutoff_hz()),
-        lp.times(),
-        &lp.apply(&lat)
+        t,
+        &lp.at_times(&lp.apply(&lat), t)
             .iter()
             .map(|v| f(*v, Quantity::Force))
             .collect::<Vec<_>>(),
