@@ -730,3 +730,87 @@ fn filtered_maxima_keep_slow_peaks_and_cut_flange_impact_spikes() {
     assert!(within(m.lateral_force, f.peak_lowpass, 1e-9), "{m:?}");
     assert!(m.lateral_force < s.wheelsets[0].maxima.lateral_force);
 }
+
+/// Mirror symmetry: the same entry into a left-hand curve is the mirror image of the
+/// right-hand one. Every car (the FSR I car's steering linkages included) must give the same
+/// flanging force, work, excursions, angles of attack and contact events, now at the right
+/// (outer) wheel, to the solver's tolerance: a sign error in any element that the mirror
+/// exposes (a patch frame, a spin creepage, a linkage gain, the friction's rate) fails here.
+#[test]
+fn a_left_hand_curve_entry_mirrors_the_right_hand_one() {
+    let text = std::fs::read_to_string(SCENARIO).unwrap();
+    assert_eq!(text.matches("hand: Right").count(), 1);
+    let left = Path::new(env!("CARGO_TARGET_TMPDIR")).join("curve-entry-10deg-left.ron");
+    std::fs::write(&left, text.replace("hand: Right", "hand: Left")).unwrap();
+    for model in [
+        "models/conventional-new-aar.ron",
+        "models/fsr1-new-aar.ron",
+        "models/radial-heumann.ron",
+    ] {
+        let (_, r) = run(model, SolverChoice::Cvode);
+        let data = common::simulate_file(model, &left, SolverChoice::Cvode);
+        let l = common::summarise(&data, "mirror-left");
+        let close = |a: f64, b: f64, scale: f64, what: &str| {
+            assert!(
+                (a - b).abs() <= 2e-4 * scale,
+                "{model}, {what}: left-hand {a} against right-hand {b}"
+            );
+        };
+        let (fl, fr) = (
+            &l.flanging_wheel.lateral_force,
+            &r.flanging_wheel.lateral_force,
+        );
+        close(
+            fl.steady_state,
+            fr.steady_state,
+            fr.steady_state,
+            "steady force",
+        );
+        close(fl.peak, fr.peak, fr.peak, "peak force");
+        let (wl, wr) = (
+            &l.contact_work.leading_outer_wheel,
+            &r.contact_work.leading_outer_wheel,
+        );
+        close(
+            wl.steady_state,
+            wr.steady_state,
+            wr.steady_state,
+            "steady work",
+        );
+        close(
+            l.contact_work.vehicle.steady_state,
+            r.contact_work.vehicle.steady_state,
+            r.contact_work.vehicle.steady_state,
+            "vehicle work",
+        );
+        for (a, b) in l.wheelsets.iter().zip(&r.wheelsets) {
+            close(
+                a.lateral_excursion_ss,
+                b.lateral_excursion_ss,
+                0.32,
+                &format!("{} excursion", a.name),
+            );
+            close(
+                a.angle_of_attack_ss_deg,
+                b.angle_of_attack_ss_deg,
+                0.3,
+                &format!("{} angle of attack", a.name),
+            );
+        }
+        assert_eq!(l.events.len(), r.events.len(), "{model}: events");
+        for (a, b) in l.events.iter().zip(&r.events) {
+            assert_eq!(
+                (&a.wheelset, a.wheel.as_str(), &a.wheel_role, &a.from, &a.to),
+                (&b.wheelset, "right", &b.wheel_role, &b.from, &b.to),
+                "{model}"
+            );
+            assert_eq!(b.wheel, "left");
+            assert!(
+                (a.t - b.t).abs() < 2e-3,
+                "{model}: event at {} against {}",
+                a.t,
+                b.t
+            );
+        }
+    }
+}
