@@ -480,6 +480,30 @@ fn bench_runs(c: &mut Criterion) {
             },
         );
     }
+    // one run's summary (steady values, peaks, the 20 Hz filtered maxima) as `dycurv batch
+    // --summary-only` writes it, folder and manifest included
+    let scn = scenario::load(Path::new(SCENARIO)).unwrap();
+    let data = simulate(Path::new(MODEL), scn, SolverChoice::Cvode, None, None, None).unwrap();
+    let dir = std::env::temp_dir().join("dycurv-bench-summary");
+    g.bench_function(
+        "summary.json only (steady values, peaks, filtered maxima)",
+        |b| {
+            b.iter(|| {
+                let _ = std::fs::remove_dir_all(&dir);
+                let mut rd = dycurv::output::RunDir::create(&dir, "bench").unwrap();
+                let s = dycurv::simulation::summary::write_outputs_as(
+                    &data,
+                    dycurv_multibody::units::UnitSystem::Us,
+                    &mut rd,
+                    MODEL,
+                    dycurv::simulation::summary::RunOutputs::SummaryOnly,
+                )
+                .unwrap();
+                rd.finish().unwrap();
+                black_box(s.flanging_wheel.lateral_force.peak_lowpass)
+            })
+        },
+    );
     // the same run with the compliant (Hertz) flange contact of `flange_contact: Hertz`
     let hertz = compliant_flange_model();
     let scn = scenario::load(Path::new(SCENARIO)).unwrap();
