@@ -1143,57 +1143,44 @@ fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
     let f = |c: &serde_json::Value| c["force_steady"].as_f64().unwrap();
     assert_eq!(f(&cases[0]), force(&base));
     assert_eq!(f(&cases[2]), force(&set));
-    // a field the model does not have: bad input naming it, nothing written
-    let out = dir.join("bad");
-    let o = dycurv(&[
-        "batch",
-        model,
-        "--vary",
-        "truck.primary.kz=1,2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let err = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("truck.primary.kz") && err.contains("`kx`"),
-        "{err}"
+    // bad input: exit 2, the message naming what is wrong, no output folder
+    let refused = |args: &[&str], out: &Path, needles: &[&str]| {
+        let mut all = args.to_vec();
+        all.extend(["--out", out.to_str().unwrap()]);
+        let o = dycurv(&all);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: no `{n}` in {err}");
+        }
+        assert!(!out.exists(), "{args:?}: {} was written", out.display());
+    };
+    // a field the model does not have
+    refused(
+        &["batch", model, "--vary", "truck.primary.kz=1,2"],
+        &dir.join("bad"),
+        &["truck.primary.kz", "`kx`"],
     );
-    assert!(!out.exists());
     let o = dycurv(&["run", model, "--set", "truck.primary.kx=1,2"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
     // a filter cut-off the 5 ms output grid cannot carry (its Nyquist frequency is 100 Hz)
-    let out = dir.join("fast-filter");
-    let o = dycurv(&[
-        "run",
-        model,
-        "--set",
-        "scenario.lowpass_cutoff=150",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let err = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("lowpass_cutoff") && err.contains("100 Hz") && !out.exists(),
-        "{err}"
+    refused(
+        &["run", model, "--set", "scenario.lowpass_cutoff=150"],
+        &dir.join("fast-filter"),
+        &["lowpass_cutoff", "100 Hz"],
     );
     // a scenario path where there is no scenario file
-    let o = dycurv(&[
-        "stability",
-        model,
-        "--speeds",
-        "60mph",
-        "--set",
-        "scenario.speed=30",
-        "--out",
-        dir.join("stab").to_str().unwrap(),
-    ]);
-    let err = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("scenario.speed") && !dir.join("stab").exists(),
-        "{err}"
+    refused(
+        &[
+            "stability",
+            model,
+            "--speeds",
+            "60mph",
+            "--set",
+            "scenario.speed=30",
+        ],
+        &dir.join("stab"),
+        &["scenario.speed"],
     );
     // dycurv steady takes --set too: its equilibrium (zero centre-plate torque) is the settled
     // run's, with the change recorded in its manifest
