@@ -69,7 +69,8 @@ enum Command {
     /// and contact work, a summary (steady values in the curve and peaks, contact events,
     /// running-safety maxima: L/V, Nadal's derailment quotient, track shift force,
     /// unloading; every maximum also from forces low-pass filtered at the scenario's
-    /// lowpass_cutoff, 20 Hz by default), and plots with the track sections shaded. A wheel
+    /// lowpass_cutoff, 20 Hz by default, and the track shift force and Y/Q as means over 2 m
+    /// of track, against Prud'homme's limit), and plots with the track sections shaded. A wheel
     /// lifting off its rail ends the run (exit 3), keeping the results up to that instant.
     ///
     /// Example: dycurv run models/conventional-new-aar.ron --scenario

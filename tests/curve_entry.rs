@@ -684,7 +684,8 @@ fn compliant_flange_contact_approaches_the_rigid_one() {
 /// of the contact (the wheelset rebounding on the rail spring), and a 20 Hz filter, whose
 /// impulse response spreads over some 25 ms, must leave well under 80 % of it; what it keeps
 /// must still reach the slowly varying force away from the impact, and the filtered maxima of
-/// the wheelset must hold the same filtered force.
+/// the wheelset must hold the same filtered force. The 2 m means of the baseline run give
+/// Prud'homme's limit from the statically known axle load.
 #[test]
 fn filtered_maxima_keep_slow_peaks_and_cut_flange_impact_spikes() {
     let model = "models/conventional-new-aar.ron";
@@ -694,6 +695,30 @@ fn filtered_maxima_keep_slow_peaks_and_cut_flange_impact_spikes() {
     assert!(f.t_peak > first_lead_flange_contact(&s) + 2.0, "{f:?}");
     assert!(within(f.peak_lowpass, f.peak, 2e-3), "{f:?}");
     assert!((f.t_peak_lowpass - f.t_peak).abs() < 0.02, "{f:?}");
+    // the 2 m means: Prud'homme's limit from each wheelset's mean axle load, which statics
+    // puts at a quarter of the car's weight (95 800 lb, Table 2.1; the curve's bank raises the
+    // load normal to the track by 1 / cos(phi_se), 0.6 %, on part of the run); a mean never
+    // exceeds the largest value it is taken of
+    for w in &s.wheelsets {
+        let m = &w.sliding_mean_2m;
+        let axle = 3.0 * (m.prudhomme_limit - 10e3 / 4.448_221_615_260_5);
+        assert!(
+            within(axle, 95_800.0 / 4.0, 0.01),
+            "{}: axle load {axle} lb",
+            w.name
+        );
+        assert!(within(m.window, 2.0 / 0.3048, 1e-12));
+        assert!(
+            m.track_shift_force <= w.maxima_lowpass.track_shift_force,
+            "{m:?}"
+        );
+        assert!(m.l_over_v <= w.maxima_lowpass.l_over_v, "{m:?}");
+        assert!(within(
+            m.prudhomme_ratio,
+            m.track_shift_force / m.prudhomme_limit,
+            1e-12
+        ));
+    }
 
     let data = common::simulate_file(
         model,

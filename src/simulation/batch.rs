@@ -46,6 +46,9 @@ pub struct BatchRow {
     pub l_over_v_peak: Option<f64>,
     /// Largest derailment quotient (L/V over Nadal's limit) of any wheel over the run.
     pub nadal_ratio_max: Option<f64>,
+    /// Largest ratio of a wheelset's 2 m mean track shift force (filtered forces) to
+    /// Prud'homme's limit, over the wheelsets.
+    pub prudhomme_ratio_max: Option<f64>,
     /// Leading outer wheel contact work: steady, peak.
     pub work_steady: Option<f64>,
     /// Peak leading outer wheel work.
@@ -305,6 +308,11 @@ fn run_case(
             .iter()
             .map(|w| w.maxima.nadal_ratio)
             .reduce(f64::max);
+        row.prudhomme_ratio_max = s
+            .wheelsets
+            .iter()
+            .map(|w| w.sliding_mean_2m.prudhomme_ratio)
+            .reduce(f64::max);
         row.work_steady = Some(s.contact_work.leading_outer_wheel.steady_state);
         row.work_peak = Some(s.contact_work.leading_outer_wheel.peak);
         row.vehicle_work_steady = Some(s.contact_work.vehicle.steady_state);
@@ -353,6 +361,7 @@ impl BatchRow {
             force_peak_lowpass: None,
             l_over_v_peak: None,
             nadal_ratio_max: None,
+            prudhomme_ratio_max: None,
             work_steady: None,
             work_peak: None,
             vehicle_work_steady: None,
@@ -371,14 +380,15 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
     let mut s = format!(
         "model,scenario,parameters,solver,status,settled,force_steady [{fu}],force_peak [{fu}],t_force_peak [s],\
-         force_peak_lowpass [{fu}],l_over_v_peak [1],nadal_ratio_max [1],work_steady [{wu}],work_peak [{wu}],\
+         force_peak_lowpass [{fu}],l_over_v_peak [1],nadal_ratio_max [1],\
+         prudhomme_ratio_max [1],work_steady [{wu}],work_peak [{wu}],\
          vehicle_work_steady [{wu}],\
          first_flange_contact [s],wall_time [s],folder,message\n"
     );
     let q = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             q(&r.model),
             q(&r.scenario),
             q(&r.parameters),
@@ -391,6 +401,7 @@ fn csv_table(rows: &[BatchRow], fu: &str, wu: &str) -> String {
             opt(r.force_peak_lowpass, 3),
             opt(r.l_over_v_peak, 4),
             opt(r.nadal_ratio_max, 4),
+            opt(r.prudhomme_ratio_max, 4),
             opt(r.work_steady, 4),
             opt(r.work_peak, 4),
             opt(r.vehicle_work_steady, 4),

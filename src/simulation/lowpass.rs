@@ -161,6 +161,32 @@ impl LowPass {
     }
 }
 
+/// The means of `v`, sampled every `dt`, over a window of `window` (same unit as `dt`)
+/// centred on each sample: the samples within half a window either side (fewer at the ends
+/// of the history, where the window is cut short).
+pub fn sliding_mean(v: &[f64], dt: f64, window: f64) -> Vec<f64> {
+    let n = v.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let half = if dt > 0.0 {
+        ((0.5 * window / dt).round().max(0.0) as usize).min(n)
+    } else {
+        0
+    };
+    let mut prefix = Vec::with_capacity(n + 1);
+    prefix.push(0.0);
+    for x in v {
+        prefix.push(prefix.last().copied().unwrap_or(0.0) + x);
+    }
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(half), (k + half + 1).min(n));
+            (prefix[b] - prefix[a]) / (b - a) as f64
+        })
+        .collect()
+}
+
 /// The largest value of `v` and the time of its first occurrence (`-inf` and 0 for no values).
 pub fn maximum(t: &[f64], v: &[f64]) -> (f64, f64) {
     let mut peak = (f64::NEG_INFINITY, 0.0);
@@ -191,6 +217,28 @@ mod tests {
         y[n / 4..3 * n / 4]
             .iter()
             .fold(0.0_f64, |a, b| a.max(b.abs()))
+    }
+
+    #[test]
+    fn sliding_means_keep_constants_and_lines_and_spread_a_pulse_over_the_window() {
+        let dt = 1e-3;
+        for y in sliding_mean(&[2.0; 50], dt, 0.01) {
+            assert!((y - 2.0).abs() < 1e-12);
+        }
+        // a line is its own centred mean (away from the cut-short ends)
+        let line: Vec<f64> = (0..100).map(|i| 3.0 * i as f64).collect();
+        let m = sliding_mean(&line, dt, 0.02);
+        for k in 10..90 {
+            assert!((m[k] - line[k]).abs() < 1e-9, "{k}: {}", m[k]);
+        }
+        // one sample of 1 among zeros: 1 / (points in the window) wherever the window holds it
+        let mut pulse = vec![0.0; 101];
+        pulse[50] = 1.0;
+        let m = sliding_mean(&pulse, dt, 0.02);
+        assert!((m[50] - 1.0 / 21.0).abs() < 1e-12 && (m[40] - 1.0 / 21.0).abs() < 1e-12);
+        assert_eq!((m[39], m[61]), (0.0, 0.0));
+        assert!(sliding_mean(&[], dt, 0.02).is_empty());
+        assert_eq!(sliding_mean(&[1.0, 5.0], dt, 0.0), vec![1.0, 5.0]);
     }
 
     #[test]

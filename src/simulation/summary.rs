@@ -69,6 +69,82 @@ pub struct WheelsetSummary {
     /// ratio of the filtered forces): the values a running-safety assessment of measured
     /// forces compares with its limits.
     pub maxima_lowpass: WheelsetMaxima,
+    /// The filtered forces averaged over 2 m of track, against Prud'homme's limit.
+    pub sliding_mean_2m: SlidingMeanMaxima,
+}
+
+/// Length of track the running-safety means are taken over (m), as EN 14363 takes the track
+/// shift force and Y/Q.
+pub const SLIDING_MEAN_WINDOW_M: f64 = 2.0;
+/// Prud'homme's coefficient `alpha` of the track shift force limit: 1 for passenger vehicles
+/// and locomotives (EN 14363 takes 0.85 for freight wagons).
+pub const PRUDHOMME_ALPHA: f64 = 1.0;
+
+/// Prud'homme's limit of the track shift force, `alpha (10 kN + P0 / 3)` for the static axle
+/// load `P0` (N), in N.
+pub fn prudhomme_limit(axle_load: f64) -> f64 {
+    PRUDHOMME_ALPHA * (10e3 + axle_load / 3.0)
+}
+
+/// A wheelset's low-pass filtered wheel forces averaged over a sliding window of
+/// [`SLIDING_MEAN_WINDOW_M`] of track (the window's time at the run's speed), in the manner of
+/// EN 14363's processing of the track shift force and Y/Q, with their largest values.
+#[derive(Debug, Clone, Serialize)]
+pub struct SlidingMeanMaxima {
+    /// The window's length, in the summary's length unit.
+    pub window: f64,
+    /// Largest magnitude of the mean track shift force.
+    pub track_shift_force: f64,
+    /// Prud'homme's limit for the wheelset's axle load (its time-mean vertical load over the
+    /// run, the sum of its wheels'), [`prudhomme_limit`].
+    pub prudhomme_limit: f64,
+    /// `track_shift_force / prudhomme_limit`.
+    pub prudhomme_ratio: f64,
+    /// Time of the largest mean track shift force (s).
+    pub t_track_shift_force: f64,
+    /// Largest mean L/V (Y/Q) of either wheel.
+    pub l_over_v: f64,
+    /// Time of that (s).
+    pub t_l_over_v: f64,
+}
+
+/// [`SlidingMeanMaxima`] (SI) from a wheelset's filtered lateral forces `y` and vertical forces
+/// `q` (left, right) on the uniform grid `t`, with the window's time `window_s`.
+fn sliding_mean_maxima(
+    t: &[f64],
+    y: [&[f64]; 2],
+    q: [&[f64]; 2],
+    window_s: f64,
+) -> SlidingMeanMaxima {
+    let dt = if t.len() > 1 { t[1] - t[0] } else { 0.0 };
+    let mean = |v: &[f64]| lowpass::sliding_mean(v, dt, window_s);
+    let shift: Vec<f64> = y[0].iter().zip(y[1]).map(|(a, b)| (a - b).abs()).collect();
+    let (sy, t_sy) = lowpass::maximum(t, &mean(&shift));
+    let ratio = |y: &[f64], q: &[f64]| -> Vec<f64> {
+        let r: Vec<f64> = y
+            .iter()
+            .zip(q)
+            .map(|(y, q)| if q.abs() > 0.0 { y / q } else { 0.0 })
+            .collect();
+        mean(&r)
+    };
+    let (lvl, tl) = lowpass::maximum(t, &ratio(y[0], q[0]));
+    let (lvr, tr) = lowpass::maximum(t, &ratio(y[1], q[1]));
+    let (l_over_v, t_l_over_v) = if lvl >= lvr { (lvl, tl) } else { (lvr, tr) };
+    let axle: Vec<f64> = q[0].iter().zip(q[1]).map(|(a, b)| a + b).collect();
+    let p0 = super::time_mean(t, &axle)
+        .or_else(|| axle.first().copied())
+        .unwrap_or(0.0);
+    let limit = prudhomme_limit(p0);
+    SlidingMeanMaxima {
+        window: SLIDING_MEAN_WINDOW_M,
+        track_shift_force: sy,
+        prudhomme_limit: limit,
+        prudhomme_ratio: sy / limit,
+        t_track_shift_force: t_sy,
+        l_over_v,
+        t_l_over_v,
+    }
 }
 
 /// Extremes of a wheelset's wheel/rail forces over the whole run (the quantities of
@@ -433,9 +509,15 @@ pub fn write_outputs_as(
         let mx = wheelset_maxima(t, [&yl, &yr], [&ql, &qr], nadal);
         let [yl, yr, ql, qr] = [&yl, &yr, &ql, &qr].map(|v| lp.apply(v));
         let mx_lp = wheelset_maxima(lp.times(), [&yl, &yr], [&ql, &qr], nadal);
+        let window_s = SLIDING_MEAN_WINDOW_M / run.scenario.speed;
+        let mut sm = sliding_mean_maxima(lp.times(), [&yl, &yr], [&ql, &qr], window_s);
+        sm.window = f(sm.window, Quantity::Length);
+        sm.track_shift_force = f(sm.track_shift_force, Quantity::Force);
+        sm.prudhomme_limit = f(sm.prudhomme_limit, Quantity::Force);
         wheelsets.push(WheelsetSummary {
             maxima: maxima_in_units(mx),
             maxima_lowpass: maxima_in_units(mx_lp),
+            sliding_mean_2m: sm,
             name: w.clone(),
             lateral_excursion_ss: f(yss, Quantity::SmallLength),
             angle_of_attack_ss: f(ass, Quantity::Angle),
@@ -526,7 +608,7 @@ pub fn write_outputs_as(
             "cutoff_hz": lp.cutoff_hz(),
             "filter": "second-order Butterworth low-pass run forwards and backwards (zero phase; magnitude 1/(1+(f/fc)^4), -6 dB at the cut-off), on the history interpolated linearly onto a uniform grid",
             "grid_step_s": lp.times().get(1).map_or(0.0, |t1| t1 - lp.times()[0]),
-            "applies_to": "peak_lowpass of every steady/peak quantity, and wheelsets[].maxima_lowpass",
+            "applies_to": "peak_lowpass of every steady/peak quantity, wheelsets[].maxima_lowpass and wheelsets[].sliding_mean_2m (the filtered forces averaged over 2 m of track)",
         }),
         steady_state: serde_json::json!({
             "criterion": "mean over the last steady_window seconds; settled when every wheelset is in the main (last constant-radius) curve for the whole window and the flanging force varies over it by at most 2 % of its mean or 0.5 % of the flanging wheelset's mean wheel load, whichever is larger",
@@ -851,6 +933,25 @@ pub fn print_summary(s: &Summary) {
                 m.nadal_ratio
             );
         }
+    }
+    if let Some(w0) = s.wheelsets.first() {
+        println!(
+            "\n{:<8} {:>18} {:>18} {:>12} {:>10}   (filtered forces, means over {:.3} {})",
+            "wheelset",
+            format!("track shift [{fu}]"),
+            format!("Prud'homme [{fu}]"),
+            "ratio",
+            "L/V",
+            w0.sliding_mean_2m.window,
+            l["distance"].as_str().unwrap_or("")
+        );
+    }
+    for w in &s.wheelsets {
+        let m = &w.sliding_mean_2m;
+        println!(
+            "{:<8} {:>18.1} {:>18.1} {:>12.3} {:>10.3}",
+            w.name, m.track_shift_force, m.prudhomme_limit, m.prudhomme_ratio, m.l_over_v
+        );
     }
     println!("\ncontact events:");
     for e in &s.events {
