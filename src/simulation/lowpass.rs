@@ -16,6 +16,9 @@
 //! history is first interpolated linearly onto a uniform grid, at most 1 ms apart and at
 //! least 20 points per cut-off period (the recorded samples are unevenly spaced: denser after
 //! every contact event).
+//!
+//! [`sliding_mean`] then averages filtered histories over a window of track (the summary's
+//! 2 m means of the track shift force and Y/Q).
 
 use biquad::{Biquad, Coefficients, DirectForm2Transposed, ToHertz, Type, Q_BUTTERWORTH_F64};
 
