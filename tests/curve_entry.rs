@@ -335,8 +335,10 @@ fn initial_modes_do_not_depend_on_the_mode_a_previous_run_ended_in() {
 /// The summary's steady state belongs to the main curve, not to whatever section ends the
 /// track: with an exit spiral and tangent after the curve, a run that ends inside the curve
 /// settles to the same flanging force as the baseline (the track ahead does not act on the
-/// car), and one that ends on the exit tangent is reported as not settled; the outer rail
-/// stays the curve's (the left one of this right-hand curve) either way.
+/// car); one that runs on to the exit tangent takes its steady values from the last second in
+/// the curve, the same again, and ends centred; a curve too short to hold the whole car for
+/// that second is not settled; the outer rail stays the curve's (the left one of this
+/// right-hand curve) throughout.
 #[test]
 fn steady_state_belongs_to_the_main_curve_when_the_track_goes_on() {
     let base = std::fs::read_to_string(SCENARIO).unwrap();
@@ -367,10 +369,46 @@ fn steady_state_belongs_to_the_main_curve_when_the_track_goes_on() {
         reference.flanging_wheel.lateral_force.steady_state,
     );
     assert!(((a - b) / b).abs() < 1e-3, "{a} vs {b}");
-    // 100 + 150 + 600 + 150 ft: the leading wheelset is on the exit tangent after 22.2 s
+    // the leading wheelset starts at the spiral (100 ft) and is on the exit tangent after
+    // (150 + 600 + 150) / 45 = 20 s; the steady window now ends where it leaves the curve,
+    // at 750 / 45 = 16.67 s: the same steady values as in the curve, and the exit's
+    // transient in the maxima
     let (d, s) = summary_of("ends-on-tangent", "duration: 25.0");
     assert_eq!(d.outer_sign(), 1.0);
-    assert_eq!(s.steady_state["settled"].as_bool(), Some(false));
+    assert_eq!(
+        s.steady_state["settled"].as_bool(),
+        Some(true),
+        "{:?}",
+        s.steady_state
+    );
+    let window_end = s.steady_state["window_end_s"].as_f64().unwrap();
+    assert!(
+        (window_end - (150.0 + 600.0) / 45.0).abs() < 1e-9,
+        "{window_end}"
+    );
+    let a = s.flanging_wheel.lateral_force.steady_state;
+    assert!(((a - b) / b).abs() < 1e-3, "{a} vs {b}");
+    // the car ends centred on the exit tangent
+    let iy = d.state("ws1.y").unwrap();
+    let y_end = d.states.last().unwrap()[iy];
+    assert!(
+        y_end.abs() < 0.1 * 0.0254 * 0.32,
+        "ws1 ends {y_end} m off centre"
+    );
+    // a curve too short for the window: 90 ft, left by the leading wheelset 2 s after it
+    // entered, 0.78 s after the rear one (55 ft behind it) entered: not settled
+    let short = with_exit.replace("length: 600.0,", "length: 90.0,");
+    assert_ne!(short, with_exit);
+    let p = dir.join("short-curve.ron");
+    std::fs::write(&p, short.replace("duration: 9.0", "duration: 12.0")).unwrap();
+    let data = common::simulate_file("models/conventional-new-aar.ron", &p, SolverChoice::Cvode);
+    let s = common::summarise(&data, "short-curve");
+    assert_eq!(
+        s.steady_state["settled"].as_bool(),
+        Some(false),
+        "{:?}",
+        s.steady_state
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -249,3 +249,20 @@ fn shipped_models_use_only_documented_fields() {
         }
     }
 }
+
+#[test]
+fn every_shipped_scenario_loads() {
+    // the scenario files of `models/scenarios` pass the loader's checks as shipped
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/scenarios");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).expect("scenarios folder") {
+        let p = e.expect("entry").path();
+        if p.extension().is_some_and(|x| x == "ron") {
+            let s =
+                scenario::load(&p).unwrap_or_else(|e| panic!("{}: {}", p.display(), e.report()));
+            assert!(s.def.duration > 0.0 && s.speed > 0.0, "{}", p.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 8, "found only {n} scenario files");
+}

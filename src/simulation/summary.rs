@@ -9,6 +9,7 @@ use crate::output::{Column, TimeHistory};
 use crate::output::{Figure, Panel};
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use serde::Serialize;
+use std::ops::Range;
 
 /// A run counts as settled when, over the steady window, its flanging force varies by at most
 /// this fraction of its mean ...
@@ -281,20 +282,24 @@ fn series(run: &RunData, f: impl Fn(&[f64], &[f64]) -> f64) -> Vec<f64> {
         .collect()
 }
 
-/// The time average of `v` from sample `from` on (the samples are denser after events); a
-/// window of one sample, or none (a run that stopped early), gives the last value.
-fn steady_mean(t: &[f64], v: &[f64], from: usize) -> f64 {
-    let from = from.min(v.len());
-    super::time_mean(&t[from.min(t.len())..], &v[from..])
+/// The time average of `v` over the samples `window` (the samples are denser after events);
+/// a window of one sample, or none (a run that stopped early), gives its last value (the
+/// run's last, when the window is empty).
+fn steady_mean(t: &[f64], v: &[f64], window: &Range<usize>) -> f64 {
+    let end = window.end.min(v.len()).min(t.len());
+    let start = window.start.min(end);
+    super::time_mean(&t[start..end], &v[start..end])
+        .or_else(|| v[..end].last().copied())
         .unwrap_or_else(|| v.last().copied().unwrap_or(0.0))
 }
 
-/// Steady value from sample `from` on, and the peaks of `v` as recorded and filtered by `lp`.
-fn steady_peak(t: &[f64], v: &[f64], from: usize, lp: &LowPass) -> SteadyPeak {
+/// Steady value over the samples `window`, and the peaks of `v` over the run as recorded and
+/// filtered by `lp`.
+fn steady_peak(t: &[f64], v: &[f64], window: &Range<usize>, lp: &LowPass) -> SteadyPeak {
     let (peak, t_peak) = lowpass::maximum(t, v);
     let (peak_lowpass, t_peak_lowpass) = lowpass::maximum(lp.times(), &lp.apply(v));
     SteadyPeak {
-        steady_state: steady_mean(t, v, from),
+        steady_state: steady_mean(t, v, window),
         peak,
         t_peak,
         peak_lowpass,
@@ -402,8 +407,10 @@ pub fn write_outputs_as(
     let outer_side = if outer > 0.0 { "left" } else { "right" };
     let nws = run.parts.wheelsets.len();
     let ws_names: Vec<String> = (1..=nws).map(|i| format!("ws{i}")).collect();
-    // steady window: the last `steady_window` s, provided every wheelset is in the main curve
-    // (the last constant-radius curve section) throughout it
+    // steady window: the last `steady_window` s of the run in the main curve (the last
+    // constant-radius curve section): ending where the run ends or, where the run goes on
+    // beyond the curve, where the leading wheelset leaves it; settled only if every wheelset
+    // is in the curve throughout it
     let ends = run.track.section_ends().to_vec();
     let (curve_start, curve_end) = run.main_curve();
     let rear = run
@@ -419,9 +426,16 @@ pub fn write_outputs_as(
     let t_end = *t.last().unwrap_or(&0.0);
     let t_rear_in_curve = (curve_start - (run.s0 + rear)) / run.scenario.speed;
     let t_lead_leaves_curve = (curve_end - (run.s0 + lead)) / run.scenario.speed;
-    let window_start = t_end - run.scenario.def.steady_window;
-    let settled_in_curve = window_start >= t_rear_in_curve && t_end <= t_lead_leaves_curve;
+    let window_end = t_end.min(t_lead_leaves_curve);
+    let window_start = window_end - run.scenario.def.steady_window;
+    let settled_in_curve = window_start >= t_rear_in_curve;
     let from = t.iter().position(|x| *x >= window_start).unwrap_or(t.len());
+    let to = t
+        .iter()
+        .position(|x| *x > window_end)
+        .unwrap_or(t.len())
+        .max(from);
+    let window = from..to;
 
     let lat_ch = ch(run, &format!("ws1.contact.{outer_side}.lateral_force"))?;
     let lv_ch = ch(run, &format!("ws1.contact.{outer_side}.l_over_v"))?;
@@ -452,13 +466,12 @@ pub fn write_outputs_as(
     // or by 0.5 % of the flanging wheelset's mean wheel load where that is larger (a nearly
     // balanced car has a flanging force of tens of lb, and 2 % of it would ask for a
     // stillness of 0.01 % of the wheel load)
-    let wlat = &lat[from.min(lat.len())..];
+    let wlat = &lat[window.clone()];
     let vl1 = ch(run, "ws1.contact.left.vertical_force")?;
     let vr1 = ch(run, "ws1.contact.right.vertical_force")?;
     // a time mean, like the steady values: the dense rows after a mode change must not weigh
     let load = series(run, |c, _| 0.5 * (c[vl1] + c[vr1]));
-    let lo = from.min(load.len());
-    let wheel_load = super::time_mean(&t[lo..], &load[lo..])
+    let wheel_load = super::time_mean(&t[window.clone()], &load[window.clone()])
         .or_else(|| load.last().copied())
         .unwrap_or(0.0);
     let (mn, mx) = wlat
@@ -466,10 +479,10 @@ pub fn write_outputs_as(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(*v), b.max(*v))
         });
-    let mean = steady_mean(t, &lat, from);
+    let mean = steady_mean(t, &lat, &window);
     let tolerance = (SETTLED_FORCE_FRACTION * mean.abs()).max(SETTLED_LOAD_FRACTION * wheel_load);
     // the window must hold samples to judge by: at least two, spanning half of it or more
-    let tw = &t[from.min(t.len())..];
+    let tw = &t[window.clone()];
     let spanned = tw.len() >= 2
         && tw.last().unwrap_or(&0.0) - tw.first().unwrap_or(&0.0)
             >= 0.5 * run.scenario.def.steady_window;
@@ -499,8 +512,8 @@ pub fn write_outputs_as(
             .ok_or_else(|| CliError::Internal(format!("missing state {w}.yaw")))?;
         let y = series(run, |_, s| outer * s[iy]);
         let a = series(run, |_, s| outer * s[ip]);
-        let yss = steady_mean(t, &y, from);
-        let ass = steady_mean(t, &a, from);
+        let yss = steady_mean(t, &y, &window);
+        let ass = steady_mean(t, &a, &window);
         let c = |side: &str, q: &str| ch(run, &format!("{w}.contact.{side}.{q}"));
         let (ll, lr) = (c("left", "lateral_force")?, c("right", "lateral_force")?);
         let (vl, vr) = (c("left", "vertical_force")?, c("right", "vertical_force")?);
@@ -585,20 +598,20 @@ pub fn write_outputs_as(
         scenario: run.scenario.path.display().to_string(),
         overrides: super::overrides::labels(&run.scenario.overrides),
         flanging_wheel: FlangingWheel {
-            lateral_force: sp(steady_peak(t, &lat, from, &lp), Quantity::Force),
-            l_over_v: steady_peak(t, &lv, from, &lp),
+            lateral_force: sp(steady_peak(t, &lat, &window, &lp), Quantity::Force),
+            l_over_v: steady_peak(t, &lv, &window, &lp),
         },
         contact_work: WorkSummary {
             leading_outer_wheel: sp(
-                steady_peak(t, &work_lo, from, &lp),
+                steady_peak(t, &work_lo, &window, &lp),
                 Quantity::WorkPerDistance,
             ),
             front_truck: sp(
-                steady_peak(t, &work_truck, from, &lp),
+                steady_peak(t, &work_truck, &window, &lp),
                 Quantity::WorkPerDistance,
             ),
             vehicle: sp(
-                steady_peak(t, &work_veh, from, &lp),
+                steady_peak(t, &work_veh, &window, &lp),
                 Quantity::WorkPerDistance,
             ),
         },
@@ -611,9 +624,10 @@ pub fn write_outputs_as(
             "applies_to": "peak_lowpass of every steady/peak quantity, wheelsets[].maxima_lowpass and wheelsets[].sliding_mean_2m (the filtered forces averaged over 2 m of track)",
         }),
         steady_state: serde_json::json!({
-            "criterion": "mean over the last steady_window seconds; settled when every wheelset is in the main (last constant-radius) curve for the whole window and the flanging force varies over it by at most 2 % of its mean or 0.5 % of the flanging wheelset's mean wheel load, whichever is larger",
+            "criterion": "mean over the last steady_window seconds of the run in the main (last constant-radius) curve, ending where the run ends or where the leading wheelset leaves the curve; settled when every wheelset is in the curve for the whole window and the flanging force varies over it by at most 2 % of its mean or 0.5 % of the flanging wheelset's mean wheel load, whichever is larger",
             "window_s": run.scenario.def.steady_window,
             "window_start_s": window_start,
+            "window_end_s": window_end,
             "rear_wheelset_enters_curve_s": t_rear_in_curve,
             "settled": settled,
         }),
