@@ -17,6 +17,7 @@
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use dycurv::commands::SolverChoice;
+use dycurv::simulation::overrides::{with_scenario_overrides, Override, Setting};
 use dycurv::simulation::{build_vehicle, prepare, scenario, simulate, BuiltVehicle};
 use dycurv_multibody::{EvalOut, JacobianMode, MbsSystem, Model};
 use dycurv_rail::creep::{
@@ -505,11 +506,16 @@ fn bench_runs(c: &mut Criterion) {
         },
     );
     // the same run with the compliant (Hertz) flange contact of `flange_contact: Hertz`
-    let hertz = compliant_flange_model();
+    // (0.004 in approach at 15 000 lb), as `dycurv run --set` gives it
+    let hertz = Override {
+        path: "wheelset.contact.flange_contact".into(),
+        value: Setting::Ron("Hertz(load: 15000.0, approach: 3.333e-4)".into()),
+    };
     let scn = scenario::load(Path::new(SCENARIO)).unwrap();
+    let scn = with_scenario_overrides(&scn, &[hertz]).unwrap();
     g.bench_function("CVODE, compliant flange (Hertz): solve only", |b| {
         b.iter_batched(
-            || prepare(&hertz, scn.clone(), SolverChoice::Cvode, None).unwrap(),
+            || prepare(Path::new(MODEL), scn.clone(), SolverChoice::Cvode, None).unwrap(),
             |mut run| {
                 let r = run.solve(None, None).unwrap();
                 assert!(r.error.is_none());
@@ -519,26 +525,6 @@ fn bench_runs(c: &mut Criterion) {
         )
     });
     g.finish();
-}
-
-/// The baseline car with a compliant flange (0.004 in approach at 15 000 lb), written to the
-/// temporary directory with its profile path made absolute.
-fn compliant_flange_model() -> std::path::PathBuf {
-    let text = std::fs::read_to_string(MODEL).unwrap();
-    let profiles = std::fs::canonicalize("profiles").unwrap();
-    let edited = text
-        .replace(
-            "mu_flange: 0.3,",
-            "mu_flange: 0.3, flange_contact: Hertz(load: 15000.0, approach: 3.333e-4),",
-        )
-        .replace(
-            "Spec(\"../profiles/",
-            &format!("Spec(\"{}/", profiles.display()),
-        );
-    assert!(edited.contains("Hertz("));
-    let path = std::env::temp_dir().join("dycurv-bench-compliant-flange.ron");
-    std::fs::write(&path, edited).unwrap();
-    path
 }
 
 criterion_group! {

@@ -11,6 +11,7 @@
 //! ```
 
 use dycurv::commands::SolverChoice;
+use dycurv::simulation::overrides::{with_scenario_overrides, Override, Setting};
 use dycurv::simulation::summary::write_run_folder;
 use dycurv::simulation::{scenario, simulate};
 use dycurv_multibody::units::UnitSystem;
@@ -123,13 +124,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             txt[4],
             rear - txt[4]
         ));
-        let own = own_frames_variant(Path::new(model))?;
+        // the same car with its centre-plate friction on the own-frame rates, as
+        // `dycurv run --set truck.secondary.yaw.rate=OwnFrames` runs it
         let scn = scenario::load(Path::new("models/scenarios/curve-entry-10deg.ron"))?;
-        let data = simulate(&own, scn, SolverChoice::Cvode, None, None, None)?;
+        let own_frames = Override {
+            path: "truck.secondary.yaw.rate".into(),
+            value: Setting::Ron("OwnFrames".into()),
+        };
+        let scn = with_scenario_overrides(&scn, &[own_frames])?;
+        let data = simulate(Path::new(model), scn, SolverChoice::Cvode, None, None, None)?;
+        let stem = Path::new(model).file_stem().unwrap_or_default();
         let o = write_run_folder(
             &data,
             UnitSystem::Us,
-            &own.with_extension("out"),
+            &std::env::temp_dir().join(format!(
+                "dycurv-comparison-own-frames-{}",
+                stem.to_string_lossy()
+            )),
             "report_comparison",
             model,
         )?;
@@ -160,27 +171,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{row}");
     }
     Ok(())
-}
-
-/// A copy of a baseline model in the temporary directory whose centre-plate friction acts on
-/// the own-frame rates (`rate: OwnFrames`); its profile path made absolute.
-fn own_frames_variant(model: &Path) -> Result<std::path::PathBuf, Box<dyn std::error::Error>> {
-    let text = std::fs::read_to_string(model)?;
-    let dir = std::fs::canonicalize(model.parent().unwrap_or(Path::new(".")))?;
-    let profiles = dir.join("..").join("profiles");
-    let variant = text
-        .replace("band_slope: 1.0e7)", "band_slope: 1.0e7, rate: OwnFrames)")
-        .replace(
-            "Spec(\"../profiles/",
-            &format!("Spec(\"{}/", profiles.display()),
-        );
-    if variant == text || !variant.contains("rate: OwnFrames") {
-        return Err(format!("{}: no centre-plate friction to vary", model.display()).into());
-    }
-    let out = std::env::temp_dir().join(format!(
-        "dycurv-comparison-own-frames-{}.ron",
-        model.file_stem().unwrap_or_default().to_string_lossy()
-    ));
-    std::fs::write(&out, variant)?;
-    Ok(out)
 }

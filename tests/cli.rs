@@ -1042,9 +1042,11 @@ fn a_wheel_lifting_off_fails_the_run_and_keeps_its_results() {
 /// yaw, so its wheelsets steer less and the flanging force rises (the rigid-truck limit of
 /// curving). `dycurv batch --vary` runs every combination, first variation slowest, with the
 /// values in its table; a path the model does not have is bad input naming it, before
-/// anything is written.
+/// anything is written. Values that are not numbers (an enum variant: the centre plate's rate
+/// reading, the spiral's shape) are written as the file writes them and act as the edited
+/// file does; a variant the field does not have is refused naming the ones it has.
 #[test]
-fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
+fn set_and_vary_change_model_values_as_an_edited_file_does() {
     let dir = scratch("set-vary");
     std::fs::create_dir_all(&dir).unwrap();
     let model = "models/conventional-new-aar.ron";
@@ -1091,6 +1093,26 @@ fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
         force(&set),
         force(&base)
     );
+    // a value that is not a number, an enum variant, as the file writes it: the same again
+    let own = summary(
+        &[
+            model,
+            "--scenario",
+            five,
+            "--set",
+            "truck.secondary.yaw.rate=OwnFrames",
+        ],
+        "own",
+    );
+    let file = common::model_variant(
+        model,
+        "set-vary-own",
+        &[("band_slope: 1.0e7)", "band_slope: 1.0e7, rate: OwnFrames)")],
+    );
+    let own_file = summary(&[file.to_str().unwrap(), "--scenario", five], "own-file");
+    assert_eq!(own["flanging_wheel"], own_file["flanging_wheel"]);
+    assert_eq!(own["events"], own_file["events"]);
+    assert_ne!(own["events"], base["events"]);
     // a scenario number likewise: `scenario.speed` is the scenario file with that speed
     let scn = std::fs::read_to_string(five).unwrap();
     assert!(scn.contains("speed: 60.0,"));
@@ -1163,6 +1185,39 @@ fn set_and_vary_change_model_numbers_as_an_edited_file_does() {
     );
     let o = dycurv(&["run", model, "--set", "truck.primary.kx=1,2"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    // --vary takes such values too: the spiral's shape, smooth (the file's) and quadratic
+    let shapes = batch_cases(
+        &[
+            model,
+            "--scenarios",
+            five,
+            "--vary",
+            "scenario.track.sections.1.shape=Smooth,Quadratic",
+            "--summary-only",
+        ],
+        &dir.join("shapes"),
+        0,
+    );
+    let params: Vec<&str> = shapes
+        .iter()
+        .map(|c| c["parameters"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        params,
+        [
+            "scenario.track.sections.1.shape=Smooth",
+            "scenario.track.sections.1.shape=Quadratic"
+        ]
+    );
+    assert_eq!(f(&shapes[0]), force(&base));
+    let peak = |c: &serde_json::Value| c["force_peak"].as_f64().unwrap();
+    assert!(peak(&shapes[1]) > peak(&shapes[0]), "{shapes:?}");
+    // a variant the field does not have, named with those it has
+    refused(
+        &["run", model, "--set", "truck.secondary.yaw.rate=Sideways"],
+        &dir.join("sideways"),
+        &["truck.secondary.yaw.rate", "`Exact` or `OwnFrames`"],
+    );
     // a filter cut-off the 5 ms output grid cannot carry (its Nyquist frequency is 100 Hz)
     refused(
         &["run", model, "--set", "scenario.lowpass_cutoff=150"],

@@ -134,7 +134,7 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
                         .iter()
                         .map(|o| {
                             let field = o.path.rsplit('.').next().unwrap_or(&o.path);
-                            format!("{field}={}", o.value)
+                            format!("{field}={}", o.value.tag())
                         })
                         .collect();
                     base = format!("{base}--{}", tag.join("_"));

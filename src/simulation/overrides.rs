@@ -1,16 +1,24 @@
 //! Parameter changes of a vehicle definition from the command line: `dycurv run --set
 //! PATH=VALUE` and `dycurv batch --vary PATH=V1,V2,...`; paths starting `scenario.` change the
-//! scenario file's numbers instead (`scenario.speed`, `scenario.track.sections.1.length`),
+//! scenario file's values instead (`scenario.speed`, `scenario.track.sections.1.length`),
 //! for `run` and `batch`.
 //!
-//! `PATH` names a number of the model file by its field names, joined by dots, as the model
+//! `PATH` names a value of the model file by its field names, joined by dots, as the model
 //! file reference (`models/README.md`) spells them: `truck.primary.kx`,
 //! `wheelset.contact.mu_flange`, `rails.stiffness`, `carbody.weight`. An enum's fields are
 //! reached through it (`truck.secondary.yaw.breakaway`, the variant in use being implied), a
 //! list's entries by index or by their `name` (`trucks.truck1.station` or `trucks.0.station`),
-//! a fixed-size array's by index (`truck.steering.g.0` for `G1`). The value is in the model
-//! file's unit system, as the number it replaces; the changed definition goes through the same
-//! checks as the file (a negative mass is refused naming the field).
+//! a fixed-size array's by index (`truck.steering.g.0` for `G1`).
+//!
+//! The value is a number, in the model file's unit system as the number it replaces, or any
+//! other value written as the model file writes it (RON): an enum variant such as `OwnFrames`
+//! (`truck.secondary.yaw.rate=OwnFrames`), `LinearKalker` (`wheelset.contact.creep_law`) or
+//! `Hertz(load: 15000.0, approach: 0.004)` (`wheelset.contact.flange_contact`), a spiral
+//! `shape` (`scenario.track.sections.1.shape=Linear`), a solver (`scenario.solver=Ida`). A
+//! variant's fields may hold numbers, texts and lists but not another variant (the value is
+//! read without the type, and only its outer variant name is kept). The changed definition is
+//! read back as its type and goes through the same checks as the file (a negative mass, or a
+//! variant the field does not have, is refused naming the field).
 
 use super::scenario::Scenario;
 use crate::error::CliError;
@@ -22,13 +30,47 @@ use std::path::Path;
 /// Paths starting with this change the scenario, the others the vehicle.
 pub const SCENARIO_PREFIX: &str = "scenario.";
 
-/// One number of the model (or, with a `scenario.` path, the scenario) set to a value.
+/// The value an override gives a field.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Setting {
+    /// A number, in the file's units.
+    Number(f64),
+    /// Another value, as the file writes it (RON): an enum variant, a text, a list.
+    Ron(String),
+}
+
+impl std::fmt::Display for Setting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Setting::Number(x) => write!(f, "{x}"),
+            Setting::Ron(t) => f.write_str(t),
+        }
+    }
+}
+
+impl Setting {
+    /// The value as a file-name fragment: letters, digits, `.`, `-` and `+` kept, every other
+    /// run of characters one `_`.
+    pub fn tag(&self) -> String {
+        let mut out = String::new();
+        for c in self.to_string().chars() {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '+') {
+                out.push(c);
+            } else if !out.ends_with('_') {
+                out.push('_');
+            }
+        }
+        out.trim_matches('_').to_string()
+    }
+}
+
+/// One value of the model (or, with a `scenario.` path, the scenario) set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Override {
     /// Dotted path of the field (see the module documentation).
     pub path: String,
-    /// Its new value, in the model file's units.
-    pub value: f64,
+    /// Its new value.
+    pub value: Setting,
 }
 
 impl Override {
@@ -49,11 +91,58 @@ impl std::fmt::Display for Override {
 pub struct Variation {
     /// Dotted path of the field.
     pub path: String,
-    /// Its values, in the model file's units.
-    pub values: Vec<f64>,
+    /// Its values.
+    pub values: Vec<Setting>,
 }
 
-/// Parse `PATH=V1,V2,...` (one value or more).
+/// The comma-separated parts of `s` outside brackets and quotes.
+fn split_top_level(s: &str) -> Vec<&str> {
+    let (mut parts, mut depth, mut quoted, mut start) = (Vec::new(), 0_i32, false, 0);
+    let mut chars = s.char_indices();
+    while let Some((i, c)) = chars.next() {
+        match c {
+            '\\' if quoted => {
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            '(' | '[' | '{' if !quoted => depth += 1,
+            ')' | ']' | '}' if !quoted => depth -= 1,
+            ',' if !quoted && depth == 0 => {
+                parts.push(&s[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&s[start..]);
+    parts
+}
+
+/// One value: a finite number, or a RON value that reads.
+fn parse_setting(v: &str, whole: &str) -> Result<Setting, String> {
+    let v = v.trim();
+    if let Ok(x) = v.parse::<f64>() {
+        return if x.is_finite() {
+            Ok(Setting::Number(x))
+        } else {
+            Err(format!("`{whole}`: `{v}` is not a finite number"))
+        };
+    }
+    if v.is_empty() {
+        return Err(format!("`{whole}`: an empty value"));
+    }
+    match ron::from_str::<ron::Value>(v) {
+        Ok(_) => Ok(Setting::Ron(v.to_string())),
+        Err(e) => Err(format!(
+            "`{whole}`: `{v}` is neither a number nor a value as a model file writes it \
+             (RON, e.g. `OwnFrames` or `Hertz(load: 15000.0, approach: 0.004)`): {}",
+            e.code
+        )),
+    }
+}
+
+/// Parse `PATH=V1,V2,...` (one value or more; a value's own commas, inside brackets or
+/// quotes, do not separate values).
 pub fn parse_variation(s: &str) -> Result<Variation, String> {
     let (path, values) = s
         .split_once('=')
@@ -62,15 +151,9 @@ pub fn parse_variation(s: &str) -> Result<Variation, String> {
     if path.is_empty() || path.split('.').any(str::is_empty) {
         return Err(format!("`{s}`: the field path `{path}` has an empty part"));
     }
-    let values = values
-        .split(',')
-        .map(|v| {
-            let v = v.trim();
-            match v.parse::<f64>() {
-                Ok(x) if x.is_finite() => Ok(x),
-                _ => Err(format!("`{s}`: `{v}` is not a finite number")),
-            }
-        })
+    let values = split_top_level(values)
+        .into_iter()
+        .map(|v| parse_setting(v, s))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Variation {
         path: path.to_string(),
@@ -81,10 +164,10 @@ pub fn parse_variation(s: &str) -> Result<Variation, String> {
 /// Parse `PATH=VALUE` (exactly one value).
 pub fn parse_override(s: &str) -> Result<Override, String> {
     let v = parse_variation(s)?;
-    match v.values[..] {
+    match &v.values[..] {
         [value] => Ok(Override {
-            path: v.path,
-            value,
+            path: v.path.clone(),
+            value: value.clone(),
         }),
         _ => Err(format!(
             "`{s}`: one value expected (a list of values is `dycurv batch --vary`)"
@@ -100,11 +183,11 @@ pub fn combinations(variations: &[Variation]) -> Vec<Vec<Override>> {
         out = out
             .into_iter()
             .flat_map(|c| {
-                v.values.iter().map(move |&value| {
+                v.values.iter().map(move |value| {
                     let mut c = c.clone();
                     c.push(Override {
                         path: v.path.clone(),
-                        value,
+                        value: value.clone(),
                     });
                     c
                 })
@@ -139,10 +222,10 @@ pub fn apply(
     overrides: &[Override],
     model: &Path,
 ) -> Result<VehicleDef, CliError> {
-    let own: Vec<(&str, f64)> = overrides
+    let own: Vec<(&str, &Setting)> = overrides
         .iter()
         .filter(|o| !o.is_scenario())
-        .map(|o| (o.path.as_str(), o.value))
+        .map(|o| (o.path.as_str(), &o.value))
         .collect();
     apply_to(def, &own, model, "", "the vehicle")
 }
@@ -164,10 +247,10 @@ pub fn with_scenario_overrides(
     scn: &Scenario,
     overrides: &[Override],
 ) -> Result<Scenario, CliError> {
-    let own: Vec<(&str, f64)> = overrides
+    let own: Vec<(&str, &Setting)> = overrides
         .iter()
         .filter(|o| o.is_scenario())
-        .map(|o| (&o.path[SCENARIO_PREFIX.len()..], o.value))
+        .map(|o| (&o.path[SCENARIO_PREFIX.len()..], &o.value))
         .collect();
     let mut out = if own.is_empty() {
         scn.clone()
@@ -179,11 +262,12 @@ pub fn with_scenario_overrides(
     Ok(out)
 }
 
-/// `value` with the numbers at `changes` (path, value) replaced, through its serde tree;
-/// errors name `file` and the field as `prefix` + path, the tree's root as `root`.
+/// `value` with the fields at `changes` (path, value) replaced, through its serde tree, each
+/// change read back as `T` at once; errors name `file` and the field as `prefix` + path, the
+/// tree's root as `root`.
 fn apply_to<T: Serialize + DeserializeOwned + Clone>(
     value: &T,
-    changes: &[(&str, f64)],
+    changes: &[(&str, &Setting)],
     file: &Path,
     prefix: &str,
     root: &str,
@@ -199,22 +283,104 @@ fn apply_to<T: Serialize + DeserializeOwned + Clone>(
     };
     let mut tree = serde_json::to_value(value)
         .map_err(|e| CliError::Internal(format!("definition as a tree: {e}")))?;
-    for &(path, v) in changes {
-        let slot = locate(&mut tree, path, root).map_err(|m| err(path, m))?;
-        let number = serde_json::Number::from_f64(v)
-            .ok_or_else(|| err(path, format!("{v} is not a finite number")))?;
-        *slot = Value::Number(number);
+    let mut out = value.clone();
+    for &(path, setting) in changes {
+        let candidates = match setting {
+            Setting::Number(v) => {
+                let slot = locate(&mut tree, path, root).map_err(|m| err(path, m))?;
+                if !(slot.is_number() || slot.is_null()) {
+                    return Err(err(
+                        path,
+                        format!("`{path}` is {}, not a number", kind(slot)),
+                    ));
+                }
+                let number = serde_json::Number::from_f64(*v)
+                    .ok_or_else(|| err(path, format!("{v} is not a finite number")))?;
+                vec![Value::Number(number)]
+            }
+            Setting::Ron(text) => ron_candidates(text).map_err(|m| err(path, m))?,
+        };
+        let mut first_error = None;
+        let mut read = None;
+        for c in candidates {
+            let mut trial = tree.clone();
+            *locate(&mut trial, path, root).map_err(|m| err(path, m))? = c;
+            match serde_json::from_value::<T>(trial.clone()) {
+                Ok(v) => {
+                    read = Some((trial, v));
+                    break;
+                }
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        match read {
+            Some((t, v)) => {
+                tree = t;
+                out = v;
+            }
+            None => {
+                return Err(err(
+                    path,
+                    format!(
+                        "`{setting}` does not read as this field's value: {}",
+                        first_error.map_or_else(String::new, |e| e.to_string())
+                    ),
+                ))
+            }
+        }
     }
-    serde_json::from_value(tree).map_err(|e| {
-        let list: Vec<String> = changes.iter().map(|(p, v)| format!("{p}={v}")).collect();
-        err(
-            &list.join(", "),
-            format!("the changed definition does not read back: {e}"),
-        )
-    })
+    Ok(out)
 }
 
-/// The number at `path` in the definition's tree, or why there is none.
+/// The serde trees a RON value `text` may stand for, most likely first. A bare identifier is
+/// a unit variant (a text in the tree); `Name(...)` a variant with fields or a newtype variant
+/// (`{"Name": ...}`); anything else the value as RON reads it without its type.
+fn ron_candidates(text: &str) -> Result<Vec<Value>, String> {
+    let t = text.trim();
+    let ident = |s: &str| {
+        s.chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    };
+    let read = |s: &str| {
+        ron::from_str::<Value>(s).map_err(|e| format!("`{s}` does not read as RON: {}", e.code))
+    };
+    if ident(t) && !matches!(t, "true" | "false" | "None") {
+        return Ok(vec![Value::String(t.to_string())]);
+    }
+    if let Some(open) = t.find('(') {
+        let name = t[..open].trim();
+        if ident(name) && name != "Some" && t.ends_with(')') {
+            let inner = read(&t[open..])?;
+            let mut out = Vec::new();
+            if let Value::Array(items) = &inner {
+                if let [one] = &items[..] {
+                    out.push(serde_json::json!({ name: one }));
+                }
+            }
+            out.push(serde_json::json!({ name: inner }));
+            return Ok(out);
+        }
+    }
+    Ok(vec![read(t)?])
+}
+
+/// What a tree value is, in words.
+fn kind(v: &Value) -> &'static str {
+    match v {
+        Value::Object(_) => "a group of fields",
+        Value::Array(_) => "a list",
+        Value::String(_) => "a text or a variant name",
+        Value::Bool(_) => "a yes/no value",
+        Value::Number(_) => "a number",
+        Value::Null => "empty",
+    }
+}
+
+/// The value at `path` in the definition's tree, or why there is none.
 fn locate<'a>(tree: &'a mut Value, path: &str, root: &str) -> Result<&'a mut Value, String> {
     let mut here = tree;
     let mut walked: Vec<&str> = Vec::new();
@@ -229,19 +395,7 @@ fn locate<'a>(tree: &'a mut Value, path: &str, root: &str) -> Result<&'a mut Val
         })?;
         walked.push(part);
     }
-    match here {
-        Value::Number(_) => Ok(here),
-        other => Err(format!(
-            "`{path}` is {}, not a number",
-            match other {
-                Value::Object(_) => "a group of fields",
-                Value::Array(_) => "a list",
-                Value::String(_) => "a text",
-                Value::Bool(_) => "a yes/no value",
-                _ => "empty",
-            }
-        )),
-    }
+    Ok(here)
 }
 
 /// One step down the tree: a field, an enum's fields, or a list entry by index or name.
@@ -303,19 +457,54 @@ mod tests {
     fn variations_parse_and_combine() {
         let a = parse_variation("truck.primary.kx=1e5, 2e5").unwrap();
         assert_eq!(a.path, "truck.primary.kx");
-        assert_eq!(a.values, vec![1e5, 2e5]);
+        assert_eq!(a.values, vec![Setting::Number(1e5), Setting::Number(2e5)]);
         let b = parse_variation("wheelset.contact.mu_flange=0.2,0.3,0.4").unwrap();
         let c = combinations(&[a, b]);
         assert_eq!(c.len(), 6);
-        assert_eq!(c[0][0].value, 1e5);
-        assert_eq!(c[0][1].value, 0.2);
-        assert_eq!(c[5][0].value, 2e5);
-        assert_eq!(c[5][1].value, 0.4);
+        assert_eq!(c[0][0].value, Setting::Number(1e5));
+        assert_eq!(c[0][1].value, Setting::Number(0.2));
+        assert_eq!(c[5][0].value, Setting::Number(2e5));
+        assert_eq!(c[5][1].value, Setting::Number(0.4));
         assert_eq!(combinations(&[]), vec![Vec::<Override>::new()]);
-        for bad in ["kx", "=1", "a..b=1", "a=x", "a=1,,2", "a=inf"] {
+        for bad in [
+            "kx",
+            "=1",
+            "a..b=1",
+            "a=(x",
+            "a=1,,2",
+            "a=inf",
+            "a=Hertz(load: 1",
+        ] {
             assert!(parse_variation(bad).is_err(), "{bad}");
         }
         assert!(parse_override("a.b=1,2").is_err());
-        assert_eq!(parse_override("a.b=-3").unwrap().value, -3.0);
+        assert_eq!(
+            parse_override("a.b=-3").unwrap().value,
+            Setting::Number(-3.0)
+        );
+        // values as the file writes them, their own commas inside brackets
+        let v = parse_variation("c.law=Heuristic, LinearKalker,Hertz(load: 1.0, approach: 2.0)")
+            .unwrap();
+        assert_eq!(
+            v.values,
+            vec![
+                Setting::Ron("Heuristic".into()),
+                Setting::Ron("LinearKalker".into()),
+                Setting::Ron("Hertz(load: 1.0, approach: 2.0)".into()),
+            ]
+        );
+        assert_eq!(v.values[2].tag(), "Hertz_load_1.0_approach_2.0");
+        assert_eq!(
+            ron_candidates("Hertz(load: 1.0, approach: 2.0)").unwrap(),
+            vec![serde_json::json!({"Hertz": {"load": 1.0, "approach": 2.0}})]
+        );
+        assert_eq!(
+            ron_candidates("Spec(\"a.ron\")").unwrap()[0],
+            serde_json::json!({"Spec": "a.ron"})
+        );
+        assert_eq!(
+            ron_candidates("OwnFrames").unwrap(),
+            vec![serde_json::json!("OwnFrames")]
+        );
     }
 }
