@@ -1149,12 +1149,15 @@ fn set_and_vary_change_model_values_as_an_edited_file_does() {
         &dir.join("batch"),
         0,
     );
-    let params: Vec<&str> = cases
-        .iter()
-        .map(|c| c["parameters"].as_str().unwrap())
-        .collect();
+    // the `parameters` column of a batch's rows
+    let parameters = |cases: &[serde_json::Value]| -> Vec<String> {
+        cases
+            .iter()
+            .map(|c| c["parameters"].as_str().unwrap().to_string())
+            .collect()
+    };
     assert_eq!(
-        params,
+        parameters(&cases),
         [
             "truck.primary.kx=135000; wheelset.contact.mu_flange=0.3",
             "truck.primary.kx=135000; wheelset.contact.mu_flange=0.4",
@@ -1198,12 +1201,8 @@ fn set_and_vary_change_model_values_as_an_edited_file_does() {
         &dir.join("shapes"),
         0,
     );
-    let params: Vec<&str> = shapes
-        .iter()
-        .map(|c| c["parameters"].as_str().unwrap())
-        .collect();
     assert_eq!(
-        params,
+        parameters(&shapes),
         [
             "scenario.track.sections.1.shape=Smooth",
             "scenario.track.sections.1.shape=Quadratic"
