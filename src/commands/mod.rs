@@ -215,13 +215,15 @@ pub struct RunArgs {
     /// state.
     #[arg(long)]
     pub rk4_step_auto: bool,
-    /// Change one number of the vehicle definition for this run, `PATH=VALUE` (repeatable):
+    /// Change one value of the vehicle definition for this run, `PATH=VALUE` (repeatable):
     /// `PATH` is the field's dotted path as `models/README.md` names it, through enums and by
     /// list index or name (`truck.primary.kx`, `wheelset.contact.mu_flange`,
     /// `truck.secondary.yaw.breakaway`, `trucks.truck1.station`), `VALUE` a number in the model
-    /// file's units; a path starting `scenario.` changes the scenario file's number instead
-    /// (`scenario.speed`, `scenario.duration`, `scenario.track.sections.1.length`), in its
-    /// units. Recorded in the run's manifest and summary (`overrides`).
+    /// file's units or another value as the file writes it (`truck.secondary.yaw.rate=OwnFrames`,
+    /// `wheelset.contact.creep_law=LinearKalker`); a path starting `scenario.` changes the
+    /// scenario file's value instead (`scenario.speed`, `scenario.duration`,
+    /// `scenario.track.sections.1.shape=Linear`), in its units. Recorded in the run's manifest
+    /// and summary (`overrides`).
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
     pub set: Vec<crate::simulation::overrides::Override>,
 }
@@ -363,7 +365,7 @@ pub struct SteadyArgs {
     /// Centre-plate (secondary yaw) torque: `zero` or `breakaway` (`T_o` acting).
     #[arg(long, value_enum, default_value = "zero")]
     pub centre_plate: CentrePlateArg,
-    /// Change one number of the vehicle definition, `PATH=VALUE` (repeatable), as for
+    /// Change one value of the vehicle definition, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
     pub set: Vec<crate::simulation::overrides::Override>,
@@ -400,7 +402,7 @@ pub struct StabilityArgs {
     /// unless suffixed; default 0.5 m/s^2.
     #[arg(long, value_name = "A", requires = "nonlinear")]
     pub deceleration: Option<Measure>,
-    /// Change one number of the vehicle definition, `PATH=VALUE` (repeatable), as for
+    /// Change one value of the vehicle definition, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
     pub set: Vec<crate::simulation::overrides::Override>,
@@ -451,11 +453,12 @@ pub struct BatchArgs {
     /// bound at the start (as `dycurv run --rk4-step-auto`) instead of the report's 1983 steps.
     #[arg(long)]
     pub rk4_step_auto: bool,
-    /// Vary one number of the vehicle definitions, `PATH=V1,V2,...` (repeatable; the field
-    /// paths as for `dycurv run --set`, values in each model file's units): every model runs
+    /// Vary one value of the vehicle definitions, `PATH=V1,V2,...` (repeatable; the field
+    /// paths and values as for `dycurv run --set`, numbers in each model file's units, commas
+    /// inside a value's brackets not separating values): every model runs
     /// on every scenario at every combination of the values, the first `--vary` varying
     /// slowest; the batch tables gain a `parameters` column. `scenario.` paths vary every
-    /// scenario's numbers (`scenario.speed=30,45,60`). E.g. `--vary
+    /// scenario's values (`scenario.speed=30,45,60`). E.g. `--vary
     /// truck.primary.kx=67500,135000,270000 --vary wheelset.contact.mu_flange=0.2,0.3,0.4`
     /// (9 cases per model and scenario).
     #[arg(long, value_name = "PATH=V1,V2,...", value_parser = crate::simulation::overrides::parse_variation)]
