@@ -807,6 +807,13 @@ pub fn write_outputs_as(
         fig1 = fig1.span(*a, *b, l.clone());
         fig2 = fig2.span(*a, *b, l.clone());
     }
+    // the steady window, where it lies within the run
+    if window_start >= t[0] && window_end > window_start {
+        for (x, label) in [(window_start, "steady window"), (window_end, "")] {
+            fig1 = fig1.marker(x, label);
+            fig2 = fig2.marker(x, label);
+        }
+    }
     dir.write_figure(
         "excursions",
         "wheelset excursions and angles of attack",
