@@ -6,6 +6,7 @@ pub mod command;
 pub mod compare;
 pub mod lowpass;
 pub mod overrides;
+pub mod running_safety;
 pub mod scenario;
 pub mod stability;
 pub mod steady;

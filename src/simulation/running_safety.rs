@@ -1,0 +1,219 @@
+//! Running-safety values of a wheelset from its wheel/rail force histories: the extremes
+//! (lateral force, Y/Q, track shift force, wheel unloading, Nadal's derailment quotient) and
+//! the means over a sliding 2 m of track against Prud'homme's limit, as EN 14363 processes
+//! measured forces. The summary (`summary.rs`) takes them from the forces as computed and as
+//! low-pass filtered (`lowpass.rs`).
+
+use super::lowpass;
+use serde::Serialize;
+
+/// Length of track the running-safety means are taken over (m), as EN 14363 takes the track
+/// shift force and Y/Q.
+pub const SLIDING_MEAN_WINDOW_M: f64 = 2.0;
+/// Prud'homme's coefficient `alpha` of the track shift force limit: 1 for passenger vehicles
+/// and locomotives (EN 14363 takes 0.85 for freight wagons).
+pub const PRUDHOMME_ALPHA: f64 = 1.0;
+
+/// Prud'homme's limit of the track shift force, `alpha (10 kN + P0 / 3)` for the static axle
+/// load `P0` (N), in N.
+pub fn prudhomme_limit(axle_load: f64) -> f64 {
+    PRUDHOMME_ALPHA * (10e3 + axle_load / 3.0)
+}
+
+/// A wheelset's low-pass filtered wheel forces averaged over a sliding window of
+/// [`SLIDING_MEAN_WINDOW_M`] of track (the window's time at the run's speed), in the manner of
+/// EN 14363's processing of the track shift force and Y/Q, with their largest values.
+#[derive(Debug, Clone, Serialize)]
+pub struct SlidingMeanMaxima {
+    /// The window's length, in the summary's length unit.
+    pub window: f64,
+    /// Largest magnitude of the mean track shift force.
+    pub track_shift_force: f64,
+    /// Prud'homme's limit for the wheelset's axle load (its time-mean vertical load over the
+    /// run, the sum of its wheels'), [`prudhomme_limit`].
+    pub prudhomme_limit: f64,
+    /// `track_shift_force / prudhomme_limit`.
+    pub prudhomme_ratio: f64,
+    /// Time of the largest mean track shift force (s).
+    pub t_track_shift_force: f64,
+    /// Largest mean L/V (Y/Q) of either wheel.
+    pub l_over_v: f64,
+    /// Time of that (s).
+    pub t_l_over_v: f64,
+}
+
+/// [`SlidingMeanMaxima`] (SI) from a wheelset's filtered lateral forces `y` and vertical forces
+/// `q` (left, right) on the uniform grid `t`, with the window's time `window_s`.
+pub(crate) fn sliding_mean_maxima(
+    t: &[f64],
+    y: [&[f64]; 2],
+    q: [&[f64]; 2],
+    window_s: f64,
+) -> SlidingMeanMaxima {
+    let dt = if t.len() > 1 { t[1] - t[0] } else { 0.0 };
+    let mean = |v: &[f64]| lowpass::sliding_mean(v, dt, window_s);
+    let shift: Vec<f64> = y[0].iter().zip(y[1]).map(|(a, b)| (a - b).abs()).collect();
+    let (sy, t_sy) = lowpass::maximum(t, &mean(&shift));
+    let ratio = |y: &[f64], q: &[f64]| -> Vec<f64> {
+        let r: Vec<f64> = y
+            .iter()
+            .zip(q)
+            .map(|(y, q)| if q.abs() > 0.0 { y / q } else { 0.0 })
+            .collect();
+        mean(&r)
+    };
+    let (lvl, tl) = lowpass::maximum(t, &ratio(y[0], q[0]));
+    let (lvr, tr) = lowpass::maximum(t, &ratio(y[1], q[1]));
+    let (l_over_v, t_l_over_v) = if lvl >= lvr { (lvl, tl) } else { (lvr, tr) };
+    let axle: Vec<f64> = q[0].iter().zip(q[1]).map(|(a, b)| a + b).collect();
+    let p0 = super::time_mean(t, &axle)
+        .or_else(|| axle.first().copied())
+        .unwrap_or(0.0);
+    let limit = prudhomme_limit(p0);
+    SlidingMeanMaxima {
+        window: SLIDING_MEAN_WINDOW_M,
+        track_shift_force: sy,
+        prudhomme_limit: limit,
+        prudhomme_ratio: sy / limit,
+        t_track_shift_force: t_sy,
+        l_over_v,
+        t_l_over_v,
+    }
+}
+
+/// Extremes of a wheelset's wheel/rail forces over the whole run (the quantities of
+/// running-safety assessments in the manner of EN 14363: Y/Q, the track shift force, wheel
+/// unloading), in the summary's force unit.
+#[derive(Debug, Clone, Serialize)]
+pub struct WheelsetMaxima {
+    /// Largest lateral force of either wheel on its rail (positive outward).
+    pub lateral_force: f64,
+    /// Largest L/V (Y/Q) of either wheel.
+    pub l_over_v: f64,
+    /// Time of the largest L/V (s).
+    pub t_l_over_v: f64,
+    /// Largest magnitude of the track shift force (the wheelset's net lateral force on the
+    /// track, left wheel minus right wheel, both positive outward).
+    pub track_shift_force: f64,
+    /// Smallest vertical force of either wheel on its rail.
+    pub vertical_force_min: f64,
+    /// Largest wheel unloading `1 - Q / Q_mean` (`Q_mean` the wheelset's time-mean wheel load
+    /// over the run).
+    pub unloading: f64,
+    /// Largest derailment quotient: a wheel's L/V over Nadal's flange-climb limit
+    /// `(tan g - mu) / (1 + mu tan g)` at the steepest contact angle `g` its profile pair can
+    /// reach (the flange face; the flange friction `mu`), the usual reading of Nadal's
+    /// criterion; 0 when that limit is not positive.
+    pub nadal_ratio: f64,
+    /// Time of the largest derailment quotient (s).
+    pub t_nadal_ratio: f64,
+    /// The Nadal limit of that wheel.
+    pub nadal_limit: f64,
+}
+
+/// A wheelset's running-safety maxima from its wheels' lateral forces `y` and vertical forces
+/// `q` (left, right; SI) at the times `t`, with the wheels' Nadal limits.
+pub(crate) fn wheelset_maxima(
+    t: &[f64],
+    y: [&[f64]; 2],
+    q: [&[f64]; 2],
+    nadal: [f64; 2],
+) -> WheelsetMaxima {
+    // time mean (the dense rows after a mode change must not weigh)
+    let load: Vec<f64> = q[0].iter().zip(q[1]).map(|(a, b)| 0.5 * (a + b)).collect();
+    let q_mean = super::time_mean(t, &load)
+        .or_else(|| load.first().copied())
+        .unwrap_or(0.0);
+    let mut mx = WheelsetMaxima {
+        lateral_force: f64::NEG_INFINITY,
+        l_over_v: f64::NEG_INFINITY,
+        t_l_over_v: 0.0,
+        track_shift_force: 0.0,
+        vertical_force_min: f64::INFINITY,
+        unloading: f64::NEG_INFINITY,
+        nadal_ratio: 0.0,
+        t_nadal_ratio: 0.0,
+        nadal_limit: 0.0,
+    };
+    for (k, &tk) in t.iter().enumerate() {
+        let (yl, yr, ql, qr) = (y[0][k], y[1][k], q[0][k], q[1][k]);
+        // as the contact element's L/V channel
+        let ratio = |y: f64, q: f64| if q.abs() > 0.0 { y / q } else { 0.0 };
+        let (lvl, lvr) = (ratio(yl, ql), ratio(yr, qr));
+        mx.lateral_force = mx.lateral_force.max(yl).max(yr);
+        if lvl.max(lvr) > mx.l_over_v {
+            mx.l_over_v = lvl.max(lvr);
+            mx.t_l_over_v = tk;
+        }
+        mx.track_shift_force = mx.track_shift_force.max((yl - yr).abs());
+        let qmin = ql.min(qr);
+        mx.vertical_force_min = mx.vertical_force_min.min(qmin);
+        if q_mean > 0.0 {
+            mx.unloading = mx.unloading.max(1.0 - qmin / q_mean);
+        }
+        for (lv, lim) in [(lvl, nadal[0]), (lvr, nadal[1])] {
+            if lim > 0.0 && lv / lim > mx.nadal_ratio {
+                mx.nadal_ratio = lv / lim;
+                mx.t_nadal_ratio = tk;
+                mx.nadal_limit = lim;
+            }
+        }
+    }
+    mx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prudhommes_limit_is_alpha_10_kn_plus_a_third_of_the_axle_load() {
+        // 100 kN axle load: 10 + 33.3 kN
+        assert!((prudhomme_limit(100e3) - 43_333.333_333).abs() < 1e-3);
+        assert_eq!(prudhomme_limit(0.0), 10e3);
+    }
+
+    #[test]
+    fn extremes_and_means_of_a_known_history() {
+        // 1 s at 1 ms; left wheel: 10 kN lateral with a 20 ms pulse to 30 kN at 0.5 s on
+        // 50 kN vertical; right wheel: -2 kN lateral on 50 kN, dipping to 40 kN at 0.5 s
+        let t: Vec<f64> = (0..=1000).map(|i| i as f64 * 1e-3).collect();
+        let pulse = |x: f64| (x - 0.5).abs() < 0.0101;
+        let yl: Vec<f64> = t
+            .iter()
+            .map(|&x| if pulse(x) { 30e3 } else { 10e3 })
+            .collect();
+        let yr = vec![-2e3; t.len()];
+        let ql = vec![50e3; t.len()];
+        let qr: Vec<f64> = t
+            .iter()
+            .map(|&x| if pulse(x) { 40e3 } else { 50e3 })
+            .collect();
+        let m = wheelset_maxima(&t, [&yl, &yr], [&ql, &qr], [1.0, 2.0]);
+        assert_eq!(m.lateral_force, 30e3);
+        assert!((m.l_over_v - 0.6).abs() < 1e-12 && (m.t_l_over_v - 0.49).abs() < 1.5e-3);
+        assert_eq!(m.track_shift_force, 32e3);
+        assert_eq!(m.vertical_force_min, 40e3);
+        // mean wheel load: 50 kN less the dip's area (21 ms of -5 kN on the mean of two)
+        let q_mean = 50e3 - 0.5 * 10e3 * 0.021;
+        assert!(
+            (m.unloading - (1.0 - 40e3 / q_mean)).abs() < 1e-3,
+            "{}",
+            m.unloading
+        );
+        assert!((m.nadal_ratio - 0.6).abs() < 1e-12 && m.nadal_limit == 1.0);
+        // over a 0.2 s window the 21 ms pulse is spread: 10 + 20 * 21/201 kN less -2 kN
+        let s = sliding_mean_maxima(&t, [&yl, &yr], [&ql, &qr], 0.2);
+        let expect = 12e3 + 20e3 * 21.0 / 201.0;
+        assert!(
+            (s.track_shift_force - expect).abs() < 1.0,
+            "{}",
+            s.track_shift_force
+        );
+        // a plateau while the window holds the whole pulse: its first instant
+        assert!((s.t_track_shift_force - (0.5 - 0.1 + 0.01)).abs() < 2e-3);
+        let p0 = 100e3 - 10e3 * 0.021;
+        assert!((s.prudhomme_limit - prudhomme_limit(p0)).abs() < 1.0);
+        assert!(s.l_over_v < m.l_over_v && s.l_over_v > 10e3 / 50e3);
+    }
+}
