@@ -877,3 +877,45 @@ fn a_left_hand_curve_entry_mirrors_the_right_hand_one() {
         }
     }
 }
+
+/// What the filter is for: the height of a flange-impact spike depends on the contact's
+/// compliance, which the report's rigid contact leaves out, and the filtered peak does not.
+/// On the 2.5 degree entry, the rigid flange and Hertzian flanges of 0.004 and 0.01 in
+/// approach at 15 000 lb (stiff to soft, all realistic) give computed impact peaks more than
+/// 8 % apart, but filtered peaks within 1 % of each other.
+#[test]
+fn filtered_impact_peaks_do_not_depend_on_the_contact_compliance_the_model_leaves_out() {
+    use dycurv::simulation::overrides::{with_scenario_overrides, Override, Setting};
+    let model = "models/conventional-new-aar.ron";
+    let base = scenario::load(Path::new("models/scenarios/curve-entry-2.5deg.ron")).unwrap();
+    let mut peaks = Vec::new();
+    for contact in [
+        "Rigid",
+        "Hertz(load: 15000.0, approach: 3.333e-4)",
+        "Hertz(load: 15000.0, approach: 8.333e-4)",
+    ] {
+        let change = Override {
+            path: "wheelset.contact.flange_contact".into(),
+            value: Setting::Ron(contact.into()),
+        };
+        let scn = with_scenario_overrides(&base, &[change]).unwrap();
+        let data = simulate(Path::new(model), scn, SolverChoice::Cvode, None, None, None).unwrap();
+        assert!(data.result.error.is_none(), "{contact}");
+        let f = common::summarise(&data, "compliance")
+            .flanging_wheel
+            .lateral_force;
+        peaks.push((contact, f.peak, f.peak_lowpass));
+    }
+    let spread = |k: usize| {
+        let v: Vec<f64> = peaks
+            .iter()
+            .map(|p| if k == 0 { p.1 } else { p.2 })
+            .collect();
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, 0.0_f64), |(a, b), x| (a.min(*x), b.max(*x)));
+        (hi - lo) / hi
+    };
+    assert!(spread(0) > 0.08, "computed peaks {peaks:?}");
+    assert!(spread(1) < 0.01, "filtered peaks {peaks:?}");
+}
