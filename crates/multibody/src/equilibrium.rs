@@ -437,6 +437,10 @@ where
     Ok(s)
 }
 
+/// How an attempt moves the start before Newton's method: nothing, a pseudo-transient, a
+/// relaxation with events.
+type Approach<'a> = dyn FnMut(&mut MbsSystem, &mut Vec<f64>) -> Result<(), EquilibriumError> + 'a;
+
 /// The model at parameter `p`, in `sys`'s modes, brought from `x0` by `approach` (nothing,
 /// [`pseudo_transient`] or [`relax_with_events`]) and then solved there by [`solve`]; its
 /// evaluations are added to `evals` whether or not it succeeds.
@@ -449,7 +453,7 @@ fn attempt_at<B>(
     t: f64,
     opts: &EquilibriumOptions,
     evals: &mut u64,
-    approach: impl FnOnce(&mut MbsSystem, &mut Vec<f64>) -> Result<(), EquilibriumError>,
+    approach: &mut Approach<'_>,
 ) -> Result<(MbsSystem, Equilibrium), EquilibriumError>
 where
     B: FnMut(f64) -> Result<MbsSystem, String>,
@@ -1030,16 +1034,13 @@ where
     let mut tried_pseudo = false;
     while p < 1.0 {
         let p_try = (p + step).min(1.0);
-        let attempt = attempt_at(
-            &mut build,
-            p_try,
-            &sys,
-            &sol.x,
-            t,
-            &opts,
-            &mut evals,
-            |_, _| Ok(()),
-        );
+        // Newton's method at p_try from the last solution, after `approach` has moved it
+        let mut attempt_from_last = |approach: &mut Approach<'_>| {
+            attempt_at(
+                &mut build, p_try, &sys, &sol.x, t, &opts, &mut evals, approach,
+            )
+        };
+        let attempt = attempt_from_last(&mut |_, _| Ok(()));
         // the accepted solution at p_try, and how it was reached
         let accepted = match attempt {
             Ok(found) => Some((found, Reached::Newton)),
@@ -1052,18 +1053,10 @@ where
                 let mut jump = None;
                 if !tried_pseudo {
                     tried_pseudo = true;
-                    jump = attempt_at(
-                        &mut build,
-                        p_try,
-                        &sys,
-                        &sol.x,
-                        t,
-                        &opts,
-                        &mut evals,
-                        |s, x| pseudo_transient(s, t, x, p_try).map(|_| ()),
-                    )
-                    .ok()
-                    .map(|found| (found, Reached::PseudoTransient));
+                    jump =
+                        attempt_from_last(&mut |s, x| pseudo_transient(s, t, x, p_try).map(|_| ()))
+                            .ok()
+                            .map(|found| (found, Reached::PseudoTransient));
                 }
                 if jump.is_none() {
                     step *= 0.5;
@@ -1072,16 +1065,9 @@ where
                         // changes, from the last solution to the next parameter
                         if let Some(duration) = opts.relaxation {
                             let frozen = &opts.frozen_elements;
-                            jump = attempt_at(
-                                &mut build,
-                                p_try,
-                                &sys,
-                                &sol.x,
-                                t,
-                                &opts,
-                                &mut evals,
-                                |s, x| relax_with_events(s, t, x, duration, p_try, frozen),
-                            )
+                            jump = attempt_from_last(&mut |s, x| {
+                                relax_with_events(s, t, x, duration, p_try, frozen)
+                            })
                             .ok()
                             .map(|found| (found, Reached::Relaxation));
                         }
