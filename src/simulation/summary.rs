@@ -192,10 +192,16 @@ fn steady_mean(t: &[f64], v: &[f64], window: &Range<usize>) -> f64 {
 }
 
 /// Steady value over the samples `window`, and the peaks of `v` over the run as recorded and
-/// filtered by `lp`.
-fn steady_peak(t: &[f64], v: &[f64], window: &Range<usize>, lp: &LowPass) -> SteadyPeak {
+/// as filtered by `lp` (`filtered`, [`LowPass::apply`] of `v`).
+fn steady_peak(
+    t: &[f64],
+    v: &[f64],
+    window: &Range<usize>,
+    lp: &LowPass,
+    filtered: &[f64],
+) -> SteadyPeak {
     let (peak, t_peak) = lowpass::maximum(t, v);
-    let (peak_lowpass, t_peak_lowpass) = lowpass::maximum(lp.times(), &lp.apply(v));
+    let (peak_lowpass, t_peak_lowpass) = lowpass::maximum(lp.times(), filtered);
     SteadyPeak {
         steady_state: steady_mean(t, v, window),
         peak,
@@ -341,6 +347,9 @@ pub fn write_outputs_as(
     let settled = settled_in_curve && spanned && (mx - mn) <= tolerance;
 
     let f = |v: f64, q: Quantity| units.from_si(v, q);
+    // the flanging force filtered once, for its peak and its plot
+    let lat_lp = lp.apply(&lat);
+    let filtered_peak = |v: &[f64]| steady_peak(t, v, &window, &lp, &lp.apply(v));
     let sp = |s: SteadyPeak, q: Quantity| SteadyPeak {
         steady_state: f(s.steady_state, q),
         peak: f(s.peak, q),
@@ -450,22 +459,13 @@ pub fn write_outputs_as(
         scenario: run.scenario.path.display().to_string(),
         overrides: super::overrides::labels(&run.scenario.overrides),
         flanging_wheel: FlangingWheel {
-            lateral_force: sp(steady_peak(t, &lat, &window, &lp), Quantity::Force),
-            l_over_v: steady_peak(t, &lv, &window, &lp),
+            lateral_force: sp(steady_peak(t, &lat, &window, &lp, &lat_lp), Quantity::Force),
+            l_over_v: filtered_peak(&lv),
         },
         contact_work: WorkSummary {
-            leading_outer_wheel: sp(
-                steady_peak(t, &work_lo, &window, &lp),
-                Quantity::WorkPerDistance,
-            ),
-            front_truck: sp(
-                steady_peak(t, &work_truck, &window, &lp),
-                Quantity::WorkPerDistance,
-            ),
-            vehicle: sp(
-                steady_peak(t, &work_veh, &window, &lp),
-                Quantity::WorkPerDistance,
-            ),
+            leading_outer_wheel: sp(filtered_peak(&work_lo), Quantity::WorkPerDistance),
+            front_truck: sp(filtered_peak(&work_truck), Quantity::WorkPerDistance),
+            vehicle: sp(filtered_peak(&work_veh), Quantity::WorkPerDistance),
         },
         wheelsets,
         events,
@@ -621,7 +621,7 @@ pub fn write_outputs_as(
     .series_xy(
         format!("low-pass {} Hz", lp.cutoff_hz()),
         t,
-        &lp.at_times(&lp.apply(&lat), t)
+        &lp.at_times(&lat_lp, t)
             .iter()
             .map(|v| f(*v, Quantity::Force))
             .collect::<Vec<_>>(),
