@@ -132,9 +132,11 @@ impl ModelBuilder {
         self.forces.push(e);
     }
 
-    /// Add a constraint element.
-    pub fn add_constraint(&mut self, e: Box<dyn ConstraintElement>) {
+    /// Add a constraint element; returns its index among the constraint elements (the index
+    /// [`Model::constraint`], [`Model::constraint_mode`] and the mode vectors use).
+    pub fn add_constraint(&mut self, e: Box<dyn ConstraintElement>) -> usize {
         self.constraints.push(e);
+        self.constraints.len() - 1
     }
 
     /// Validate and assemble.

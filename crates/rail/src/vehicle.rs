@@ -454,7 +454,8 @@ pub struct VehicleParts {
     pub trucks: Vec<usize>,
     /// Wheelset body indices, front first.
     pub wheelsets: Vec<usize>,
-    /// Contact element index of each wheelset.
+    /// Index of each wheelset's contact element among the model's constraint elements
+    /// ([`Model::constraint`], [`Model::constraint_mode`]), front first.
     pub contacts: Vec<usize>,
     /// Truck index of each wheelset.
     pub truck_of_wheelset: Vec<usize>,
@@ -1208,12 +1209,13 @@ pub fn build(
     };
     let mut contacts = Vec::new();
     for (k, &wi) in wheelsets.iter().enumerate() {
-        mb.add_constraint(Box::new(WheelRailContact::new(
+        // the element's own index among the constraints: the centre plates' sliders, when
+        // there are any, come before the contacts
+        contacts.push(mb.add_constraint(Box::new(WheelRailContact::new(
             format!("{}.contact", ws_names[k].0),
             wi,
             params.clone(),
-        )));
-        contacts.push(k);
+        ))));
     }
     let model = mb.build().map_err(perr)?;
     let truck_of_wheelset = ws_names.iter().map(|(_, t)| *t).collect();
