@@ -29,7 +29,7 @@ use crate::commands::{CentrePlateArg, SteadyArgs};
 use crate::error::CliError;
 use crate::output::{Column, Figure, Panel, RunDir};
 use dycurv_multibody::elements::RelativeRate;
-use dycurv_multibody::equilibrium::{self, Equilibrium, EquilibriumOptions};
+use dycurv_multibody::equilibrium::{self, Equilibrium, EquilibriumOptions, Relaxation};
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{JacobianMode, MbsSystem, Path as _, SpeedProfile};
 use dycurv_rail::track::{
@@ -37,6 +37,7 @@ use dycurv_rail::track::{
     Superelevation, Track, TrackSpec,
 };
 use dycurv_rail::vehicle::{self, BuildOptions, SecondaryYawDef, VehicleDef, VehicleParts};
+use dycurv_solvers::{HybridOdeModel, Options, Solver, Tolerance};
 use serde_json::json;
 use std::path::Path;
 use std::sync::Arc;
@@ -299,7 +300,10 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
     // the run's own dynamics with located mode changes, for as long as the bodies stay on
     // the curve built for the solve (the carbody starts RELAX_TRAVEL short of its end)
     let mut eo = EquilibriumOptions {
-        relaxation: Some((RELAX_TRAVEL / case.speed).min(RELAX_MAX_TIME)),
+        relaxation: Some(Relaxation {
+            duration: (RELAX_TRAVEL / case.speed).min(RELAX_MAX_TIME),
+            integrator: relax_by_cvode,
+        }),
         ..EquilibriumOptions::default()
     };
     let mut breakaway_guards = Vec::new();
@@ -1072,5 +1076,27 @@ fn dir_cp(c: CentrePlateArg) -> &'static str {
     match c {
         CentrePlateArg::Zero => "zero",
         CentrePlateArg::Breakaway => "breakaway",
+    }
+}
+
+/// The continuation's last resort ([`Relaxation`]): CVODE (BDF, rtol 1e-6, atol 1e-9, events
+/// located) from `x0` at `t0` to `t_end`; the final state, or the solver's failure.
+fn relax_by_cvode(
+    model: &mut dyn HybridOdeModel,
+    t0: f64,
+    x0: &[f64],
+    t_end: f64,
+) -> Result<Vec<f64>, String> {
+    let o = Options {
+        t_end,
+        rtol: 1e-6,
+        atol: Tolerance::Scalar(1e-9),
+        output_interval: Some(t_end - t0),
+        ..Options::default()
+    };
+    let r = Solver::CvodeBdf.simulate_ode(model, t0, x0, &o, None);
+    match r.error {
+        Some(e) => Err(e.to_string()),
+        None => Ok(r.final_state),
     }
 }

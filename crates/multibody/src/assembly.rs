@@ -4,9 +4,7 @@
 //! finite differences with optional column grouping.
 
 use crate::model::{EvalOut, Model};
-use dycurv_solvers::{
-    DaeModel, EvalError, HybridModel, OdeModel, StateMut, SwitchInfo, Transition,
-};
+use dycurv_hybrid::{DaeModel, EvalError, HybridModel, OdeModel, StateMut, SwitchInfo, Transition};
 use faer::{Mat, MatMut};
 
 /// How the ODE Jacobian is formed.

@@ -15,7 +15,7 @@
 //! the driver changes it through `transition`.
 
 use crate::body::{Dir, Marker};
-use dycurv_solvers::{Direction, EvalError, Transition};
+use dycurv_hybrid::{Direction, EvalError, Transition};
 use nalgebra::Vector3;
 
 /// Path-frame values at one body's station.

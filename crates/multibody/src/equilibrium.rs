@@ -51,12 +51,13 @@
 //! by [`pseudo_transient`] continuation at the new parameter before Newton's method resumes.
 //! Where the step has then shrunk below [`EquilibriumOptions::min_step`] and
 //! [`EquilibriumOptions::relaxation`] allows it, as a last resort before giving up, the
-//! dynamics are followed by [`relax_with_events`]: a time integration (CVODE, events located) in which
+//! dynamics are followed by [`relax_with_events`]: a time integration (the caller's integrator,
+//! [`Relaxation`], events located) in which
 //! the modes change as the run's do (a wheel grazing its flange, say, whose modes the
 //! equilibrium iteration only cycles through), and Newton's method resumes from its end.
 
 use crate::assembly::MbsSystem;
-use dycurv_solvers::{Direction, EvalError, HybridModel, OdeModel, StateMut};
+use dycurv_hybrid::{Direction, EvalError, HybridModel, HybridOdeModel, OdeModel, StateMut};
 use faer::linalg::solvers::Solve;
 use faer::Mat;
 use thiserror::Error;
@@ -68,7 +69,7 @@ use thiserror::Error;
 pub const NOISE_FACTOR: f64 = 1e3;
 
 /// Settings of the equilibrium solver.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct EquilibriumOptions {
     /// Convergence limit on the scaled residual max-norm (see the module documentation).
     pub tolerance: f64,
@@ -90,10 +91,26 @@ pub struct EquilibriumOptions {
     pub first_step: f64,
     /// Smallest continuation step before giving up.
     pub min_step: f64,
-    /// Duration (s) of the time integration [`relax_with_events`] tried where the continuation
-    /// would otherwise stall (the step below `min_step`); `None`: not tried. The
-    /// model's path must extend far enough for the bodies to travel that long.
-    pub relaxation: Option<f64>,
+    /// The time integration [`relax_with_events`] tried where the continuation would
+    /// otherwise stall (the step below `min_step`); `None`: not tried. The model's path must
+    /// extend far enough for the bodies to travel that long.
+    pub relaxation: Option<Relaxation>,
+}
+
+/// A time integrator as the continuation's last resort ([`Relaxation`]): integrates `model`
+/// from `x0` at `t0` to `t_end`, locating its events and applying its transitions, and returns
+/// the final state, or a description of the failure. The core supplies none itself (it does not
+/// depend on any integrator); a caller passes e.g. one that runs CVODE from `dycurv-solvers`.
+pub type Integrator =
+    fn(model: &mut dyn HybridOdeModel, t0: f64, x0: &[f64], t_end: f64) -> Result<Vec<f64>, String>;
+
+/// The time integration [`relax_with_events`] performs.
+#[derive(Debug, Clone, Copy)]
+pub struct Relaxation {
+    /// How long to follow the dynamics (s).
+    pub duration: f64,
+    /// The integrator that follows them.
+    pub integrator: Integrator,
 }
 
 impl Default for EquilibriumOptions {
@@ -557,7 +574,7 @@ fn newton(
         let lu = jac.full_piv_lu();
         let mut step = rhs.clone();
         lu.solve_in_place(step.as_mut());
-        dycurv_solvers::clear_upper_vector_state();
+        dycurv_hybrid::clear_upper_vector_state();
         // singularity check: the step must be finite and solve the linear system
         let mut lin_res: f64 = 0.0;
         let mut finite = true;
@@ -712,7 +729,7 @@ pub fn pseudo_transient(
                 d[(i, 0)] = f[i];
             }
             a.full_piv_lu().solve_in_place(d.as_mut());
-            dycurv_solvers::clear_upper_vector_state();
+            dycurv_hybrid::clear_upper_vector_state();
             for i in 0..n {
                 xt[i] = x[i] + d[(i, 0)];
             }
@@ -745,8 +762,9 @@ pub fn pseudo_transient(
     }
 }
 
-/// Follow the model's dynamics from `x` at time `t` for `duration` seconds by CVODE (BDF,
-/// rtol 1e-6, events located, the modes changing as a time simulation's do) and leave its
+/// Follow the model's dynamics from `x` at time `t` for [`Relaxation::duration`] seconds with
+/// the caller's [`Relaxation::integrator`] (events located, the modes changing as a time
+/// simulation's do) and leave its
 /// final state in `x` and its final modes in `sys`: where a continuation step's Newton
 /// iterations cycle through modes at a grazing contact, the run settles in the modes the
 /// equilibrium has. The equilibrium must then be confirmed by [`solve`] (a run that ends in
@@ -758,23 +776,16 @@ pub fn relax_with_events(
     sys: &mut MbsSystem,
     t: f64,
     x: &mut Vec<f64>,
-    duration: f64,
+    relaxation: &Relaxation,
     parameter: f64,
     frozen: &[String],
 ) -> Result<(), EquilibriumError> {
-    use dycurv_solvers::{Options, Solver, Tolerance};
+    let duration = relaxation.duration;
     if !(duration.is_finite() && duration > 0.0) {
         return Err(EquilibriumError::Input(format!(
             "relaxation duration {duration} s must be positive"
         )));
     }
-    let o = Options {
-        t_end: t + duration,
-        rtol: 1e-6,
-        atol: Tolerance::Scalar(1e-9),
-        output_interval: Some(duration),
-        ..Options::default()
-    };
     // the frozen elements' entries of the mode label (`name:mode`)
     let held = |label: &str| -> Vec<String> {
         label
@@ -785,7 +796,8 @@ pub fn relax_with_events(
     };
     let before = held(&sys.mode_label());
     let mut model = HeldModes::new(sys, frozen);
-    let r = Solver::CvodeBdf.simulate_ode(&mut model, t, x, &o, None);
+    let r = (relaxation.integrator)(&mut model, t, x, t + duration);
+    drop(model);
     let after = held(&sys.mode_label());
     let failed = |why: String| EquilibriumError::NoConvergence {
         parameter,
@@ -799,10 +811,7 @@ pub fn relax_with_events(
             " changed held modes {before:?} to {after:?}"
         )));
     }
-    if let Some(e) = r.error {
-        return Err(failed(format!(": {e}")));
-    }
-    *x = r.final_state;
+    *x = r.map_err(|e| failed(format!(": {e}")))?;
     Ok(())
 }
 
@@ -865,13 +874,13 @@ impl OdeModel for HeldModes<'_> {
 }
 
 impl HybridModel for HeldModes<'_> {
-    dycurv_solvers::forward_hybrid_queries!(sys);
+    dycurv_hybrid::forward_hybrid_queries!(sys);
     fn transition(
         &mut self,
         t: f64,
         fired: &[usize],
         state: StateMut<'_>,
-    ) -> Result<dycurv_solvers::Transition, EvalError> {
+    ) -> Result<dycurv_hybrid::Transition, EvalError> {
         let r = self.sys.transition(t, fired, state);
         self.refresh();
         r
@@ -1063,10 +1072,10 @@ where
                     if step < opts.min_step {
                         // the last resort before giving up: the dynamics with their mode
                         // changes, from the last solution to the next parameter
-                        if let Some(duration) = opts.relaxation {
+                        if let Some(relaxation) = &opts.relaxation {
                             let frozen = &opts.frozen_elements;
                             jump = attempt_from_last(&mut |s, x| {
-                                relax_with_events(s, t, x, duration, p_try, frozen)
+                                relax_with_events(s, t, x, relaxation, p_try, frozen)
                             })
                             .ok()
                             .map(|found| (found, Reached::Relaxation));

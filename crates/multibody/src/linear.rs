@@ -1,7 +1,7 @@
 //! Linearisation at a state: the system matrix, its eigenvalues and modes.
 
 use crate::assembly::MbsSystem;
-use dycurv_solvers::EvalError;
+use dycurv_hybrid::EvalError;
 use faer::Mat;
 
 /// One eigenvalue of the linearised system with its modal data.
@@ -36,7 +36,7 @@ pub fn linearise(sys: &mut MbsSystem, t: f64, x: &[f64]) -> Result<Linearisation
     let eig = a
         .eigen()
         .map_err(|e| EvalError::Fatal(format!("eigen-decomposition failed: {e:?}")))?;
-    dycurv_solvers::clear_upper_vector_state();
+    dycurv_hybrid::clear_upper_vector_state();
     let n = a.nrows();
     let s = eig.S();
     let u = eig.U();

@@ -7,7 +7,7 @@ use crate::element::{
 };
 use crate::error::ModelError;
 use crate::path::{Path, SpeedProfile};
-use dycurv_solvers::{EvalError, SwitchInfo};
+use dycurv_hybrid::{EvalError, SwitchInfo};
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -953,12 +953,12 @@ impl Model {
         t: f64,
         fired: &[usize],
         x: &mut [f64],
-    ) -> Result<dycurv_solvers::Transition, EvalError> {
+    ) -> Result<dycurv_hybrid::Transition, EvalError> {
         if fired.is_empty() {
             return self.frame_rate_jumps(t, x);
         }
         self.kinematics(t, x)?;
-        let mut out = dycurv_solvers::Transition {
+        let mut out = dycurv_hybrid::Transition {
             mode_changed: false,
             state_changed: false,
             note: None,
@@ -1037,8 +1037,8 @@ impl Model {
         &mut self,
         t: f64,
         x: &mut [f64],
-    ) -> Result<dycurv_solvers::Transition, EvalError> {
-        let mut out = dycurv_solvers::Transition {
+    ) -> Result<dycurv_hybrid::Transition, EvalError> {
+        let mut out = dycurv_hybrid::Transition {
             mode_changed: false,
             state_changed: false,
             note: None,

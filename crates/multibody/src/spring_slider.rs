@@ -32,7 +32,7 @@ use crate::element::{
 };
 use crate::error::ModelError;
 use crate::model::ModelBuilder;
-use dycurv_solvers::{Direction, EvalError, Transition};
+use dycurv_hybrid::{Direction, EvalError, Transition};
 use serde::{Deserialize, Serialize};
 
 /// Description of a [`SpringSlider`].

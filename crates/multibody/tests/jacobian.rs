@@ -1,6 +1,7 @@
 //! Jacobians: the hybrid (analytic partials + finite differences) Jacobian against hand-derived
 //! stiffness and damping matrices and against dense finite differences, and its cost.
 
+use dycurv_hybrid::OdeModel;
 use dycurv_multibody::elements::{
     BushingDef, CombinationTerm, CoulombDef, ElementDef, LinearCombinationDef, RotationalDef,
     TableSpringDef,
@@ -9,7 +10,6 @@ use dycurv_multibody::{
     CouplingDef, CouplingTerm, Dir, JacobianMode, MbsSystem, ModelBuilder, Path, SpeedProfile,
     StraightPath,
 };
-use dycurv_solvers::OdeModel;
 use faer::Mat;
 use std::sync::Arc;
 

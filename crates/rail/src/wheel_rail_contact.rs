@@ -40,11 +40,11 @@ use crate::creep::{
     contact_work, ContactFrame, CreepForces, CreepModel, Creepages, LoadedPatch, NominalPatch,
 };
 use crate::track::Track;
+use dycurv_hybrid::{Direction, EvalError, Transition};
 use dycurv_multibody::{
     Algebraic, BodyLoads, ConstraintElement, ConstraintLayout, Dir, ElementSwitch, EvalCtx,
     OutputChannel, Quantity,
 };
-use dycurv_solvers::{Direction, EvalError, Transition};
 use nalgebra::Vector3;
 use std::sync::Arc;
 

@@ -1,6 +1,6 @@
 //! Time integrators for hybrid ODE/DAE models: fixed-step RK4 and SUNDIALS CVODE/IDA with
-//! root-finding events. Nothing here knows about rails or bodies; see [`system`] for the
-//! contract a model implements.
+//! root-finding events. Nothing here knows about rails or bodies; see [`system`] (from
+//! `dycurv-hybrid`) for the contract a model implements.
 //!
 //! # Overview
 //! - A model implements [`OdeModel`] (for RK4, CVODE, and IDA through the residual
@@ -65,11 +65,12 @@ pub mod options;
 pub mod result;
 mod rk4;
 pub mod sundials;
-pub mod system;
-pub mod vector_state;
 
+/// The model contract ([`OdeModel`], [`DaeModel`], [`HybridModel`], ...), defined in
+/// `dycurv-hybrid` so that model crates need not build SUNDIALS; re-exported here whole.
+pub use dycurv_hybrid::system;
+pub use dycurv_hybrid::vector_state;
+pub use dycurv_hybrid::*;
 pub use error::{ErrorKind, SolverError};
 pub use options::{EventWindow, Options, Solver, StepSchedule, Tolerance};
 pub use result::{EventKind, EventRecord, FiredGuard, SimResult, Stats, Trajectory};
-pub use system::*;
-pub use vector_state::clear_upper_vector_state;

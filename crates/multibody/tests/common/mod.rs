@@ -1,8 +1,13 @@
-//! Set-up shared by the multibody integration tests (each test crate uses a part of it).
+//! Set-up shared by the multibody integration tests (each test crate uses a part of it), and
+//! by the tests of the core with the solvers in the top-level `tests/core_*.rs`.
 #![allow(dead_code)]
 
 use dycurv_multibody::elements::{ElementDef, SpringDamperDef};
-use dycurv_multibody::{BodyDef, Dir, MarkerDef, Path};
+use dycurv_multibody::{
+    BodyDef, Dir, JacobianMode, MarkerDef, MbsSystem, ModelBuilder, Path, SpeedProfile,
+    StraightPath,
+};
+use std::sync::Arc;
 
 /// A body of `mass` (kg) with inertia 10 kg m^2 about every axis at station 0, height 0, with
 /// the freedoms `dofs`, not spinning and not coupled.
@@ -80,4 +85,21 @@ impl Path for Spiral {
     fn bank_ds2(&self, _s: f64) -> f64 {
         0.0
     }
+}
+
+/// A body on a lateral spring-damper to a fixed "ground" body.
+pub fn oscillator(m: f64, k: f64, c: f64) -> MbsSystem {
+    let mut b = ModelBuilder::new(Arc::new(StraightPath), SpeedProfile::Constant(0.0), 0.0);
+    b.add_body(body("ground", 1.0, &[]));
+    b.add_body(body("mass", m, &[Dir::Y]));
+    let e = spring_damper(
+        "spring",
+        marker("ground", [0.0; 3]),
+        marker("mass", [0.0; 3]),
+        [0.0, k, 0.0],
+        [0.0, c, 0.0],
+    );
+    let el = e.build(&b).unwrap();
+    b.add_force(el);
+    MbsSystem::new(b.build().unwrap(), JacobianMode::Dense)
 }

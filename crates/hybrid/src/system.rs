@@ -249,3 +249,10 @@ macro_rules! forward_hybrid_queries {
         }
     };
 }
+
+/// A hybrid model in ODE form: [`OdeModel`] and [`HybridModel`] together, as one trait so
+/// that it can be passed as `&mut dyn HybridOdeModel` (the integrators accept any such model,
+/// sized or not). Implemented for every type that implements both.
+pub trait HybridOdeModel: OdeModel + HybridModel {}
+
+impl<T: OdeModel + HybridModel + ?Sized> HybridOdeModel for T {}

@@ -13,6 +13,7 @@ use dycurv_multibody::{
 use dycurv_solvers::{Options, SimResult, Solver, StepSchedule};
 use std::sync::Arc;
 
+#[path = "../crates/multibody/tests/common/mod.rs"]
 mod common;
 use common::{body, marker};
 
