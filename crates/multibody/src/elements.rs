@@ -13,7 +13,7 @@ use crate::element::{
 };
 use crate::error::ModelError;
 use crate::model::ModelBuilder;
-use dycurv_solvers::{Direction, EvalError};
+use dycurv_hybrid::{Direction, EvalError};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -69,6 +69,33 @@ impl ElementDef {
             ElementDef::BumpStop(d) => Box::new(BumpStop::new(d, b)?),
             ElementDef::LinearCombination(d) => Box::new(LinearCombination::new(d, b)?),
         })
+    }
+
+    /// The element's name.
+    pub fn name(&self) -> &str {
+        match self {
+            ElementDef::SpringDamper(d) => &d.name,
+            ElementDef::Bushing(d) => &d.name,
+            ElementDef::RotationalSpringDamper(d) => &d.name,
+            ElementDef::CoulombFriction(d) => &d.name,
+            ElementDef::TableSpring(d) => &d.name,
+            ElementDef::BumpStop(d) => &d.name,
+            ElementDef::LinearCombination(d) => &d.name,
+        }
+    }
+
+    /// The two bodies the element acts between (`from`, `to`); `None` for a linear
+    /// combination, which acts on the coordinates of its terms.
+    pub fn bodies(&self) -> Option<(&str, &str)> {
+        match self {
+            ElementDef::SpringDamper(d) => Some((&d.from.body, &d.to.body)),
+            ElementDef::Bushing(d) => Some((&d.from.body, &d.to.body)),
+            ElementDef::RotationalSpringDamper(d) => Some((&d.from, &d.to)),
+            ElementDef::CoulombFriction(d) => Some((&d.from, &d.to)),
+            ElementDef::TableSpring(d) => Some((&d.from.body, &d.to.body)),
+            ElementDef::BumpStop(d) => Some((&d.from.body, &d.to.body)),
+            ElementDef::LinearCombination(_) => None,
+        }
     }
 }
 

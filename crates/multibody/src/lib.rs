@@ -14,6 +14,7 @@ pub mod equilibrium;
 pub mod error;
 pub mod linear;
 pub mod model;
+pub mod model_def;
 pub mod path;
 pub mod spring_slider;
 pub mod units;
