@@ -96,6 +96,16 @@ pub enum CliError {
         message: String,
     },
 
+    /// An input whose estimated cost (samples, steps, rows, cases) is beyond a stated limit
+    /// (see [`crate::limits`]); the message gives the estimate, the limit and `--allow-large`.
+    #[error("{origin}: {message}")]
+    Limit {
+        /// The field or option that sets the cost, e.g. `scenario.duration` or `--rk4-step`.
+        origin: String,
+        /// The estimate, how it was formed, the limit and how to lift it.
+        message: String,
+    },
+
     /// Bad input reported by another crate's loader (its message names file, line and field).
     #[error("{0}")]
     Input(#[source] BoxedError),
@@ -140,6 +150,7 @@ impl CliError {
             | CliError::Io { .. }
             | CliError::Parse { .. }
             | CliError::Model { .. }
+            | CliError::Limit { .. }
             | CliError::Input(_) => EXIT_BAD_INPUT,
             CliError::Solver { .. } => EXIT_SOLVER,
             CliError::Output(e) => e.exit_code(),
@@ -216,7 +227,7 @@ impl CliError {
 
 /// Reads a whole text file, naming it in the error.
 pub fn read_to_string(path: &Path) -> Result<String, CliError> {
-    std::fs::read_to_string(path).map_err(|e| CliError::read(path, e))
+    dycurv_rail::text::read_to_string(path).map_err(|e| CliError::read(path, e))
 }
 
 /// Reads and parses a RON file into `T`, with file, line, column and the serde message

@@ -3,5 +3,6 @@
 
 pub mod commands;
 pub mod error;
+pub mod limits;
 pub mod output;
 pub mod simulation;

@@ -52,6 +52,12 @@ and field), invalid model data, an unusable output folder
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Raise every limit on the work and memory of a command (samples, simulated time, RK4
+    /// steps, batch cases, track rows, the variable-step solvers' steps per simulated
+    /// second) a million times. Without it, an input beyond a limit is refused before
+    /// anything runs, naming the estimate (README, "Exit codes").
+    #[arg(long, global = true)]
+    allow_large: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -177,6 +183,7 @@ fn main() -> ExitCode {
     // clap prints usage errors itself and exits with code 2 (bad input); --help and
     // --version exit with 0.
     let cli = Cli::parse();
+    dycurv::limits::set_allow_large(cli.allow_large);
     match dispatch(&cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

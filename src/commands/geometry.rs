@@ -28,6 +28,9 @@ use crate::output::{Figure, OutputError, Panel, RunDir, Summary};
 /// Runs `dycurv geometry SPEC --out DIR`.
 pub fn main(args: &GeometryArgs) -> Result<(), CliError> {
     let spec = GeometrySpec::load(&args.spec).map_err(geometry_error)?;
+    for w in &spec.warnings {
+        eprintln!("warning: {w}");
+    }
     let table = compute(&spec).map_err(geometry_error)?;
     let unit = match args.units {
         Some(UnitsArg::Si) => LengthUnit::Mm,
@@ -38,7 +41,7 @@ pub fn main(args: &GeometryArgs) -> Result<(), CliError> {
     let mut dir = RunDir::create(&args.out, command_line())?;
     dir.set_metadata("spec", args.spec.display().to_string());
     dir.set_metadata("length_unit", unit.name());
-    let result = write_results(&mut dir, &table, unit);
+    let result = write_results(&mut dir, &table, unit, &spec.warnings);
     super::finish_dir(dir, result)
 }
 
@@ -81,6 +84,7 @@ fn write_results(
     dir: &mut RunDir,
     table: &GeometryTable,
     unit: LengthUnit,
+    warnings: &[String],
 ) -> Result<(), CliError> {
     dir.write_with(
         "geometry.csv",
@@ -91,7 +95,8 @@ fn write_results(
                 .map_err(|e| OutputError::Data(e.to_string()))
         },
     )?;
-    let summary = summary(table, unit)?;
+    let mut summary = summary(table, unit)?;
+    summary.set("warnings", warnings)?;
     dir.write_json(
         "geometry.json",
         "flange clearance, conicity and units of the contact geometry",

@@ -87,6 +87,20 @@ pub enum SolverChoice {
     Ida,
 }
 
+/// The message for an empty entry of a comma-separated list.
+const EMPTY_ENTRY: &str =
+    "an empty entry was given (two commas in a row, or a comma at either end of the list)";
+
+/// A file named in a comma-separated list (`--scenarios A,B`): any path but an empty one,
+/// which is refused saying that an empty entry was given.
+pub fn list_path(s: &str) -> Result<PathBuf, String> {
+    if s.trim().is_empty() {
+        Err(EMPTY_ENTRY.into())
+    } else {
+        Ok(PathBuf::from(s))
+    }
+}
+
 /// A number with an optional unit suffix, as typed on the command line: `575`, `575ft`,
 /// `45ft/s`, `30mph`, `6.2deg`. Without a suffix the unit is the one `--units` gives for
 /// the argument's quantity (documented on each argument).
@@ -104,6 +118,9 @@ impl FromStr for Measure {
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let s = s.trim();
+        if s.is_empty() {
+            return Err(EMPTY_ENTRY.into());
+        }
         // The longest prefix that parses as a number is the value; the rest is the unit.
         let split = (1..=s.len())
             .rev()
@@ -268,7 +285,7 @@ pub struct RunArgs {
     /// the conventional car those steps exceed the stability bound of the centre-plate
     /// friction's viscous band (about 0.35 ms), whose torque then chatters across the band
     /// without diverging; `dycurv compare` finds the largest stable step.
-    #[arg(long, value_delimiter = ',', num_args = 1..=2, value_name = "H", conflicts_with = "rk4_step_auto")]
+    #[arg(long, value_delimiter = ',', num_args = 1..=2, value_name = "H", conflicts_with = "rk4_step_auto", allow_negative_numbers = true)]
     pub rk4_step: Vec<Measure>,
     /// For `--solver rk4`: one fixed step for the whole run, chosen as 0.8 of the smallest
     /// stable RK4 step of the car linearised at its initial state (the centre-plate band's
@@ -352,7 +369,7 @@ pub struct CompareArgs {
     #[arg(long, value_enum)]
     pub units: Option<UnitsArg>,
     /// Relative tolerance of the reference solution (CVODE BDF, events located).
-    #[arg(long, default_value_t = 1e-9, value_name = "RTOL")]
+    #[arg(long, default_value_t = 1e-9, value_name = "RTOL", allow_negative_numbers = true)]
     pub reference_rtol: f64,
     /// Change one value of the model or scenario, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`; every solver runs with it.
@@ -403,14 +420,14 @@ pub struct SteadyArgs {
     pub model: PathBuf,
     /// Curve radii, comma-separated; m (`--units si`) or ft (`--units us`) unless suffixed,
     /// e.g. `575ft,1146ft` or `575,1146ft` (a unit after the last value applies to all).
-    #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "R")]
+    #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "R", allow_negative_numbers = true)]
     pub radius: Vec<Measure>,
     /// Degrees of curve (chord definition, 100 ft chord), comma-separated, e.g. `5,10,20`.
-    #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "D")]
+    #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "D", allow_negative_numbers = true)]
     pub degree: Vec<Measure>,
     /// Vehicle speeds, comma-separated; km/h (`--units si`) or mph (`--units us`) unless
     /// suffixed, e.g. `45ft/s` or `30,45ft/s` (a unit after the last value applies to all).
-    #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "V")]
+    #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "V", allow_negative_numbers = true)]
     pub speed: Vec<Measure>,
     /// Instead of speeds: cant deficiencies `phi_d = V^2 / (g R) - phi_se` (report eq. 2-2),
     /// comma-separated, degrees unless suffixed; each case runs at the speed that gives it on
@@ -420,7 +437,7 @@ pub struct SteadyArgs {
     pub cant_deficiency: Vec<Measure>,
     /// Superelevation (bank) angles, comma-separated; degrees unless suffixed; below 28.6 deg
     /// (0.5 rad) in magnitude.
-    #[arg(long, value_delimiter = ',', num_args = 1.., required = true, value_name = "E")]
+    #[arg(long, value_delimiter = ',', num_args = 1.., required = true, value_name = "E", allow_negative_numbers = true)]
     pub superelevation: Vec<Measure>,
     /// Output folder.
     #[arg(long, value_name = "DIR")]
@@ -445,7 +462,7 @@ pub struct StabilityArgs {
     pub model: PathBuf,
     /// Speeds, comma-separated; km/h (`--units si`) or mph (`--units us`) unless suffixed
     /// (`40,60,80mph`: a unit after the last value applies to all).
-    #[arg(long, value_delimiter = ',', num_args = 1.., required = true, value_name = "LIST")]
+    #[arg(long, value_delimiter = ',', num_args = 1.., required = true, value_name = "LIST", allow_negative_numbers = true)]
     pub speeds: Vec<Measure>,
     /// Output folder.
     #[arg(long, value_name = "DIR")]
@@ -470,7 +487,7 @@ pub struct StabilityArgs {
     pub nonlinear: bool,
     /// Deceleration of the nonlinear critical-speed run; m/s^2 (`si`) or ft/s^2 (`us`)
     /// unless suffixed; default 0.5 m/s^2.
-    #[arg(long, value_name = "A", requires = "nonlinear")]
+    #[arg(long, value_name = "A", requires = "nonlinear", allow_hyphen_values = true)]
     pub deceleration: Option<Measure>,
     /// Change one value of the vehicle definition, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`.
@@ -505,7 +522,7 @@ pub struct TrackArgs {
     pub units: Option<UnitsArg>,
     /// Arc length between rows, with an optional unit suffix (`1ft`, `0.5m`); default one
     /// length unit of the chosen system (1 ft or 1 m).
-    #[arg(long, value_name = "LENGTH")]
+    #[arg(long, value_name = "LENGTH", allow_hyphen_values = true)]
     pub step: Option<Measure>,
 }
 
@@ -518,7 +535,7 @@ pub struct BatchArgs {
     /// Scenario files (RON), comma-separated or repeated; every model runs on every one.
     /// Default: `models/scenarios/curve-entry-10deg.ron` relative to the working directory,
     /// or else `scenarios/curve-entry-10deg.ron` beside the first model file.
-    #[arg(long, value_delimiter = ',', value_name = "FILE")]
+    #[arg(long, value_delimiter = ',', value_name = "FILE", value_parser = list_path)]
     pub scenarios: Vec<PathBuf>,
     /// Time integrator for every case; default: the one each scenario names.
     #[arg(long, value_enum)]

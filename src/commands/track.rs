@@ -40,13 +40,21 @@ pub fn main(args: &TrackArgs) -> Result<(), CliError> {
             "--step must be a positive length, got {step} m"
         )));
     }
-    let n = (track.length() / step).ceil() as usize + 1;
-    if n > 2_000_000 {
+    if step > track.length() {
         return Err(CliError::Usage(format!(
-            "--step {step} m gives {n} rows over {:.0} m of track; take a longer step",
+            "--step {step} m is longer than the track ({:.3} m): the table would have no row \
+             between its ends",
             track.length()
         )));
     }
+    let rows = (track.length() / step).ceil() + 1.0;
+    crate::limits::check(
+        crate::limits::MAX_TRACK_ROWS,
+        rows,
+        "--step",
+        &format!("{:.0} m of track every {step} m", track.length()),
+    )?;
+    let n = rows as usize;
     let mut dir = RunDir::create(&args.out, std::env::args().collect::<Vec<_>>().join(" "))?;
     dir.set_metadata("scenario", args.scenario.display().to_string());
     let result = write_results(&mut dir, &scn, &track, units, step, n);

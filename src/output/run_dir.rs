@@ -106,15 +106,33 @@ impl RunDir {
             metadata: serde_json::Map::new(),
             state: State::Open,
         };
-        dir.write_marker(&format!(
+        dir.write_running_marker()?;
+        Ok(dir)
+    }
+
+    /// The marker of a run in progress: when and by which process it started and every file
+    /// finished so far (rewritten as each is finished, so that a run killed at any moment
+    /// leaves the list of its files for the next run into the folder to remove).
+    fn write_running_marker(&self) -> Result<PathBuf, OutputError> {
+        let mut text = format!(
             "This dycurv run has not finished.\n\
+             command: {}\n\
              started: {}\n\
              process: {}\n\
              If no such dycurv process is running, the run was interrupted.\n",
-            utc_string(started),
+            self.command,
+            utc_string(self.started),
             std::process::id()
-        ))?;
-        Ok(dir)
+        );
+        if !self.files.is_empty() {
+            text.push_str("Files finished so far (each is whole):\n");
+            for f in &self.files {
+                text.push_str(FILE_LINE);
+                text.push_str(&f.name);
+                text.push('\n');
+            }
+        }
+        self.write_marker(&text)
     }
 
     /// The run folder.
@@ -167,6 +185,7 @@ impl RunDir {
             description: description.to_string(),
             bytes,
         });
+        self.write_running_marker()?;
         Ok(target)
     }
 
@@ -405,12 +424,61 @@ fn clean_previous_run(root: &Path) -> Result<(), OutputError> {
         }
     }
     remove_partials(root)?;
+    // the runs an earlier run made in sub-folders (a batch's `cases/<case>/`), each a dycurv
+    // run folder of its own: cleaned the same way and removed when nothing else is left in
+    // them, as is a folder between (`cases/`) that they leave empty
+    remove_sub_runs(root, 0)?;
     for p in [manifest, marker] {
         if p.is_file() {
             fs::remove_file(&p).map_err(|e| OutputError::io("remove", &p, e))?;
         }
     }
     Ok(())
+}
+
+/// How deep below a run folder [`remove_sub_runs`] looks for the runs of an earlier run
+/// (`cases/<case>/` is depth 2).
+const SUB_RUN_DEPTH: usize = 3;
+
+/// Whether `dir` is a dycurv run folder (holds a manifest or an `INCOMPLETE` marker).
+fn is_run_folder(dir: &Path) -> bool {
+    dir.join(MANIFEST).is_file() || dir.join(INCOMPLETE_MARKER).is_file()
+}
+
+/// Cleans every dycurv run folder below `dir` (down to [`SUB_RUN_DEPTH`]) as
+/// [`clean_previous_run`] does and removes the folders that this leaves empty; files and
+/// folders no dycurv run listed are kept (an empty folder of the user's too). Returns whether
+/// it found a run.
+fn remove_sub_runs(dir: &Path, depth: usize) -> Result<bool, OutputError> {
+    if depth >= SUB_RUN_DEPTH {
+        return Ok(false);
+    }
+    let mut found = false;
+    for entry in fs::read_dir(dir).map_err(|e| OutputError::io("list", dir, e))? {
+        let entry = entry.map_err(|e| OutputError::io("list", dir, e))?;
+        let p = entry.path();
+        // a symbolic link is never followed: what it points to is not the run's
+        let is_dir = entry.file_type().map(|t| t.is_dir()).unwrap_or(false);
+        if !is_dir {
+            continue;
+        }
+        let here = if is_run_folder(&p) {
+            clean_previous_run(&p)?;
+            true
+        } else {
+            remove_sub_runs(&p, depth + 1)?
+        };
+        if here {
+            found = true;
+            let empty = fs::read_dir(&p)
+                .map(|mut d| d.next().is_none())
+                .unwrap_or(false);
+            if empty {
+                fs::remove_dir(&p).map_err(|e| OutputError::io("remove", &p, e))?;
+            }
+        }
+    }
+    Ok(found)
 }
 
 fn remove_partials(dir: &Path) -> Result<(), OutputError> {
@@ -540,6 +608,54 @@ mod tests {
         // Re-using the folder cleans the failed run's files and marker.
         let dir = RunDir::create(&root, "dycurv test again").unwrap();
         assert!(!root.join("kept.csv").exists());
+        dir.finish().unwrap();
+        fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn marker_lists_each_file_as_it_is_finished_and_the_next_run_removes_them() {
+        let root = scratch("killed");
+        let mut dir = RunDir::create(&root, "dycurv killed").unwrap();
+        dir.write_bytes("history.csv", "h", b"t\n").unwrap();
+        // the state a kill leaves: the marker already names the finished file
+        let marker = fs::read_to_string(root.join(INCOMPLETE_MARKER)).unwrap();
+        assert!(marker.contains("has not finished"), "{marker}");
+        assert!(marker.contains("file: history.csv"), "{marker}");
+        dir.write_bytes("summary.json", "s", b"{}").unwrap();
+        let marker = fs::read_to_string(root.join(INCOMPLETE_MARKER)).unwrap();
+        assert!(marker.contains("file: summary.json"), "{marker}");
+        std::mem::forget(dir); // killed: no drop, no failure text
+        fs::write(root.join("notes.txt"), "mine").unwrap();
+        let mut dir = RunDir::create(&root, "dycurv next").unwrap();
+        assert!(!root.join("history.csv").exists());
+        assert!(!root.join("summary.json").exists());
+        assert!(root.join("notes.txt").is_file(), "a file no run listed stays");
+        dir.write_bytes("track.csv", "t", b"s\n").unwrap();
+        dir.finish().unwrap();
+        fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn the_sub_runs_of_an_earlier_run_are_removed() {
+        let root = scratch("batch");
+        let mut dir = RunDir::create(&root, "dycurv batch").unwrap();
+        dir.write_bytes("batch.csv", "b", b"x").unwrap();
+        for case in ["a", "b"] {
+            let mut c = RunDir::create(root.join("cases").join(case), "case").unwrap();
+            c.write_bytes("summary.json", "s", b"{}").unwrap();
+            c.finish().unwrap();
+        }
+        // a folder of the user's inside is kept, with what it holds
+        fs::create_dir_all(root.join("cases").join("mine")).unwrap();
+        fs::write(root.join("cases").join("mine").join("x.txt"), "x").unwrap();
+        fs::create_dir_all(root.join("empty")).unwrap();
+        dir.finish().unwrap();
+        let dir = RunDir::create(&root, "dycurv run").unwrap();
+        assert!(!root.join("batch.csv").exists());
+        assert!(!root.join("cases").join("a").exists());
+        assert!(!root.join("cases").join("b").exists());
+        assert!(root.join("cases").join("mine").join("x.txt").is_file());
+        assert!(root.join("empty").is_dir(), "an empty folder no run made stays");
         dir.finish().unwrap();
         fs::remove_dir_all(&root).unwrap();
     }

@@ -117,6 +117,16 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
         .iter()
         .map(|s| scenario::load(s))
         .collect::<Result<_, _>>()?;
+    // the case count, from the list lengths before any combination is formed
+    let n_cases = args.vary.iter().map(|v| v.values.len() as f64).product::<f64>()
+        * args.models.len() as f64
+        * scenarios.len() as f64;
+    crate::limits::check(
+        crate::limits::MAX_CASES,
+        n_cases,
+        "--vary",
+        "every model on every scenario at every combination of the --vary values",
+    )?;
     let combos = super::overrides::combinations(&args.vary);
     let units = args
         .units

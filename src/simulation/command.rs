@@ -56,6 +56,9 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
             "--rk4-step and --rk4-step-auto apply to --solver rk4 only (this run uses {solver:?})"
         )));
     }
+    if solver == crate::commands::SolverChoice::Rk4 && !args.rk4_step_auto {
+        super::check_rk4_work(scn.def.duration, rk4_schedule.as_ref(), "--rk4-step")?;
+    }
     let out = args.out_dir();
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     // the run is prepared (the vehicle built) before any output folder exists, so that
@@ -75,6 +78,7 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
         let mut cb = |t: f64| progress.set(t);
         let schedule = if args.rk4_step_auto {
             let (h, check) = prepared.stable_rk4_step(RK4_AUTO_SAFETY)?;
+            super::check_rk4_work(duration, Some(&StepSchedule::Fixed(h)), "--rk4-step-auto")?;
             eprintln!(
                 "RK4 step {:.4} ms: {RK4_AUTO_SAFETY} of the stability bound {:.4} ms at t = 0 \
                  (eigenvalue {:.1} {:+.1}i 1/s, mostly {})",
@@ -112,9 +116,19 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
         Some(e) => {
             let msg = format!("{e}");
             dir.fail(&msg)?;
+            let stiff = run
+                .stiffest
+                .as_ref()
+                .map(|s| {
+                    format!(
+                        ", stiffest state {} (eigenvalue {:.3e} {:+.3e}i 1/s)",
+                        s.state, s.eigenvalue[0], s.eigenvalue[1]
+                    )
+                })
+                .unwrap_or_default();
             Err(CliError::Solver {
                 context: format!(
-                    "{} at t = {:.6} s in mode {}",
+                    "{} at t = {:.6} s in mode {}{stiff}",
                     run.result.solver, e.t, e.mode
                 ),
                 source: Box::new(e.clone()),

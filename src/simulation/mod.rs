@@ -61,6 +61,38 @@ pub struct RunData {
     /// RK4 runs: the step of the initial mode checked at the initial state and, when the run
     /// ends in a mode with another step, that step at the final state.
     pub rk4_checks: Vec<Rk4StepCheck>,
+    /// For a run stopped by its work limit (steps per simulated second): the stiffest state
+    /// there, see [`StiffestState`].
+    pub stiffest: Option<StiffestState>,
+}
+
+/// The eigenvalue of largest magnitude of the car linearised at a state, and the state with
+/// the largest share of its eigenvector: what limits an explicit step, and what a stiff
+/// solver creeps on when its Newton iteration fails there.
+#[derive(Debug, Clone, Serialize)]
+pub struct StiffestState {
+    /// The state's name.
+    pub state: String,
+    /// The eigenvalue, `[re, im]` (1/s).
+    pub eigenvalue: [f64; 2],
+    /// Its magnitude (1/s): the time scale `1 / magnitude` is what the steps resolve.
+    pub magnitude: f64,
+}
+
+/// [`StiffestState`] of `sys` at `(t, x)` in its current mode; `None` when the linearisation
+/// fails (the failure report then goes without it).
+fn stiffest_state(sys: &mut MbsSystem, t: f64, x: &[f64]) -> Option<StiffestState> {
+    let lin = dycurv_multibody::linear::linearise(sys, t, x).ok()?;
+    let m = lin
+        .modes
+        .iter()
+        .filter(|m| m.re.is_finite() && m.im.is_finite())
+        .max_by(|a, b| a.re.hypot(a.im).total_cmp(&b.re.hypot(b.im)))?;
+    Some(StiffestState {
+        state: m.dominant.first().map(|d| d.0.clone())?,
+        eigenvalue: [m.re, m.im],
+        magnitude: m.re.hypot(m.im),
+    })
 }
 
 /// Length (s) of the finer sampling after every contact-mode change: a flange impact on the
@@ -299,6 +331,9 @@ pub fn build_vehicle(
     locate_friction_kinks: bool,
 ) -> Result<BuiltVehicle, CliError> {
     let def = overrides::load_vehicle(vehicle_path, &scn.overrides)?;
+    for w in vehicle_warnings(&def, vehicle_path).iter().chain(&scn.warnings) {
+        warn_once(w);
+    }
     let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
     let track_err = |field: &str, message: String| CliError::Model {
         path: Some(scn.path.clone()),
@@ -387,6 +422,11 @@ pub fn prepare(
         // the BDF order limit (CVODE BDF and IDA); Adams keeps its own orders up to 12
         max_order: (solver != SolverChoice::CvodeAdams).then_some(scn.def.max_order),
         max_steps: 20_000_000,
+        // the variable-step solvers stop with a report when their work per simulated second
+        // explodes (RK4's fixed steps are estimated before the run, see `limits`)
+        max_steps_per_second: (solver != SolverChoice::Rk4)
+            .then(crate::limits::steps_per_second),
+        step_rate_grace: crate::limits::STEP_RATE_GRACE,
         chatter_window: 0.01,
         chatter_max_events: 12,
         ..Options::default()
@@ -409,6 +449,70 @@ pub fn prepare(
         rk4_checks: Vec::new(),
         check_evals: 0,
     })
+}
+
+/// A speed given on the command line (m/s) against the plausible range of rail vehicles
+/// ([`scenario::PLAUSIBLE_SPEED`]): more than 1000 times beyond it (or not finite) is a usage
+/// error naming `what` (the option as typed); beyond it a warning on stderr.
+pub fn check_speed(v: f64, what: &str) -> Result<(), CliError> {
+    let hi = scenario::PLAUSIBLE_SPEED;
+    if !(v.is_finite() && v <= hi * 1000.0) {
+        return Err(CliError::Usage(format!(
+            "{what}: the speed is more than 1000 times any rail vehicle's (up to {hi} m/s)"
+        )));
+    }
+    if v > hi {
+        warn_once(&format!(
+            "{what}: {v:.1} m/s is above the plausible range of rail vehicles (up to {hi} m/s, \
+            540 km/h); it runs"
+        ));
+    }
+    Ok(())
+}
+
+/// Prints `warning: {message}` on stderr, once per process for each message (a batch builds
+/// each model many times).
+pub fn warn_once(message: &str) {
+    static SEEN: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    let mut seen = SEEN.lock().unwrap_or_else(|p| p.into_inner());
+    if !seen.iter().any(|m| m == message) {
+        eprintln!("warning: {message}");
+        seen.push(message.to_string());
+    }
+}
+
+/// The plausibility warnings of a vehicle definition (see [`dycurv_rail::plausibility`]),
+/// each naming the file and field.
+pub fn vehicle_warnings(def: &VehicleDef, path: &Path) -> Vec<String> {
+    dycurv_rail::plausibility::check(def)
+        .into_iter()
+        .filter(|f| f.severity == dycurv_rail::plausibility::Severity::Warning)
+        .map(|f| format!("{}: {f}", path.display()))
+        .collect()
+}
+
+/// The RK4 work of a run of `duration` seconds with `schedule` (`None`: the report's
+/// scheme) against [`crate::limits::MAX_RK4_STEPS`], estimated at the schedule's smallest
+/// step; `origin` names the option that set the step.
+pub fn check_rk4_work(
+    duration: f64,
+    schedule: Option<&StepSchedule>,
+    origin: &str,
+) -> Result<(), CliError> {
+    let h = match schedule {
+        Some(StepSchedule::Fixed(h)) => *h,
+        Some(StepSchedule::ByModeClass(v)) => v.iter().cloned().fold(f64::INFINITY, f64::min),
+        None => compare::RK4_REPORT_STEPS
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min),
+    };
+    crate::limits::check(
+        crate::limits::MAX_RK4_STEPS,
+        duration / h,
+        origin,
+        &format!("{duration} s of simulated time at a step of {h:e} s"),
+    )
 }
 
 /// Share of the linear stability bound that `--rk4-step-auto` takes as its fixed step: the
@@ -603,11 +707,20 @@ impl PreparedRun {
                 rk4_checks.push(check_rk4_step_or_note(&mut model, *t, x, schedule));
             }
         }
+        // a run stopped by its work limit: which state makes it stiff, from the eigenvalue of
+        // largest magnitude of the car linearised where it stopped (in its last mode)
+        let stiffest = match &result.error {
+            Some(e) if matches!(e.kind, dycurv_solvers::ErrorKind::StepRate { .. }) => {
+                stiffest_state(&mut model, e.t, &e.state[..n.min(e.state.len())])
+            }
+            _ => None,
+        };
         Ok(RunData {
             vehicle: def,
             parts,
             scenario: scn,
             track,
+            stiffest,
             result,
             solver,
             state_names,

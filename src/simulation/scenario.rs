@@ -99,6 +99,10 @@ pub struct Scenario {
     /// [`super::overrides::with_scenario_overrides`]), those of the vehicle are applied when
     /// the vehicle is built; none from a file.
     pub overrides: Vec<super::overrides::Override>,
+    /// Implausible but usable values of the scenario (a speed above any rail vehicle's, a start
+    /// far outside the track), each a sentence naming file and field; printed on stderr and
+    /// listed in `summary.json`'s `warnings`.
+    pub warnings: Vec<String>,
 }
 
 fn conv(u: UnitSystem, path: &Path, field: &str, v: f64, q: Quantity) -> Result<f64, CliError> {
@@ -159,7 +163,7 @@ fn conv_irregularity(
 
 /// Read and convert a scenario file.
 pub fn load(path: &Path) -> Result<Scenario, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
+    let text = dycurv_rail::text::read_to_string(path).map_err(|source| CliError::Io {
         action: crate::error::IoAction::Read,
         path: path.to_path_buf(),
         source,
@@ -327,6 +331,7 @@ pub fn from_def(def: ScenarioDef, path: &Path) -> Result<Scenario, CliError> {
         def.leading_wheelset_start,
         Quantity::Length,
     )?;
+    let warnings = plausibility(&def, path, &track, speed, lead_start)?;
     // the track's own checks (section fields, superelevation steps, irregularities) now, so
     // that bad input is reported before any output folder exists
     if let Err(e) = dycurv_rail::track::Track::new(track.clone()) {
@@ -344,5 +349,118 @@ pub fn from_def(def: ScenarioDef, path: &Path) -> Result<Scenario, CliError> {
         speed,
         lead_start,
         overrides: Vec::new(),
+        warnings,
     })
+}
+
+/// Largest arc length (m) a run may reach, in magnitude: 10 000 km. Arc lengths are doubles;
+/// at 1e7 m one resolves 2 nm, beyond 1e9 m less than the 0.1 um the contact resolves, and at
+/// 1e308 nothing moves at all.
+pub const MAX_ARC_LENGTH: f64 = 1e7;
+
+/// Shortest track section (m): 1 mm. A spiral's curvature rate is `1 / (R L)`, and a shorter
+/// section is no track but a kink, which the kinked-track jump conditions model exactly.
+pub const MIN_SECTION_LENGTH: f64 = 1e-3;
+
+/// Largest plausible speed (m/s): 150 m/s, 540 km/h; a speed beyond it is a warning, and one
+/// more than 1000 times beyond it refused.
+pub const PLAUSIBLE_SPEED: f64 = 150.0;
+
+/// The limits and plausibility of a scenario in SI (see [`crate::limits`]): its simulated time
+/// and samples against their limits, its arc lengths against [`MAX_ARC_LENGTH`], its sections'
+/// lengths and its speed; returns the warnings (implausible but usable values).
+fn plausibility(
+    def: &ScenarioDef,
+    path: &Path,
+    track: &TrackSpec,
+    speed: f64,
+    lead_start: f64,
+) -> Result<Vec<String>, CliError> {
+    let bad = |field: &str, message: String| CliError::Model {
+        path: Some(path.to_path_buf()),
+        line: None,
+        field: field.into(),
+        message,
+    };
+    let origin = |field: &str| format!("{}: field `{field}`", path.display());
+    let mut warnings = Vec::new();
+    if speed > PLAUSIBLE_SPEED * 1000.0 {
+        return Err(bad(
+            "speed",
+            format!(
+                "{speed:e} m/s is more than 1000 times any rail vehicle's speed (up to \
+                {PLAUSIBLE_SPEED} m/s)"
+            ),
+        ));
+    }
+    if speed > PLAUSIBLE_SPEED {
+        warnings.push(format!(
+            "{}: field `speed`: {speed:.1} m/s is above the plausible range of rail vehicles (up \
+            to {PLAUSIBLE_SPEED} m/s, 540 km/h); the run goes on",
+            path.display()
+        ));
+    }
+    crate::limits::check(
+        crate::limits::MAX_DURATION,
+        def.duration,
+        &origin("duration"),
+        "the run's simulated time",
+    )?;
+    // the regular grid (the finer sampling after events adds 40 samples per contact-mode
+    // change, a few hundred on the baseline runs)
+    let samples = def.duration / def.output_interval;
+    crate::limits::check(
+        crate::limits::MAX_SAMPLES,
+        samples,
+        &origin("output_interval"),
+        &format!(
+            "{} s sampled every {} s",
+            def.duration, def.output_interval
+        ),
+    )?;
+    let end = lead_start + speed * def.duration;
+    if !(lead_start.abs() <= MAX_ARC_LENGTH && end.abs() <= MAX_ARC_LENGTH) {
+        return Err(bad(
+            "leading_wheelset_start",
+            format!(
+                "the run goes from arc length {lead_start:e} m to {end:e} m: beyond \
+                {MAX_ARC_LENGTH:e} m in magnitude arc lengths (doubles) no longer resolve the \
+                wheelsets' motion"
+            ),
+        ));
+    }
+    let mut total = 0.0;
+    for (i, s) in track.sections.iter().enumerate() {
+        let length = match *s {
+            Section::Tangent { length }
+            | Section::Spiral { length, .. }
+            | Section::Curve { length, .. } => length,
+        };
+        let field = format!("track.sections[{i}].length");
+        if length.is_finite() && length > 0.0 && length < MIN_SECTION_LENGTH {
+            return Err(bad(
+                &field,
+                format!(
+                    "{length:e} m is shorter than {MIN_SECTION_LENGTH} m: a section that short \
+                    is a kink, its spiral's curvature rate 1/(R L) beyond any track"
+                ),
+            ));
+        }
+        if length > MAX_ARC_LENGTH {
+            return Err(bad(
+                &field,
+                format!("{length:e} m is longer than {MAX_ARC_LENGTH:e} m (10 000 km)"),
+            ));
+        }
+        total += length;
+    }
+    if lead_start < -1000.0 || lead_start > total + 1000.0 {
+        warnings.push(format!(
+            "{}: field `leading_wheelset_start`: the leading wheelset starts at {lead_start:.1} m, \
+            more than 1 km outside the track (0 to {total:.1} m); the track is continued \
+            straight beyond its ends",
+            path.display()
+        ));
+    }
+    Ok(warnings)
 }

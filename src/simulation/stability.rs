@@ -130,6 +130,9 @@ fn tangent_vehicle(
     overrides: &[Override],
 ) -> Result<(dycurv_multibody::Model, vehicle::VehicleParts), CliError> {
     let mut def = super::overrides::load_vehicle(vehicle_path, overrides)?;
+    for w in super::vehicle_warnings(&def, vehicle_path) {
+        super::warn_once(&w);
+    }
     vehicle::check_secondary_yaw(&def, vehicle_path).map_err(input_err)?;
     if free_centre_plates {
         def.truck.secondary.yaw = SecondaryYawDef::Free;
@@ -166,6 +169,9 @@ fn tangent_vehicle(
     )
     .map_err(input_err)
 }
+
+/// Sampling interval of the nonlinear critical-speed run's history (s).
+pub const NONLINEAR_OUTPUT_INTERVAL: f64 = 0.002;
 
 /// Default deceleration of the nonlinear critical-speed run (m/s^2).
 pub const NONLINEAR_DECELERATION: f64 = 0.5;
@@ -326,8 +332,10 @@ pub fn nonlinear_run(
         let options = Options {
             t_end,
             rtol: 1e-5,
-            output_interval: Some(0.002),
+            output_interval: Some(NONLINEAR_OUTPUT_INTERVAL),
             max_steps: 20_000_000,
+            max_steps_per_second: Some(crate::limits::steps_per_second()),
+            step_rate_grace: crate::limits::STEP_RATE_GRACE,
             chatter_window: 0.01,
             chatter_max_events: 40,
             ..Options::default()
@@ -589,7 +597,23 @@ fn nonlinear_arguments(
         None => NONLINEAR_DECELERATION,
     };
     match (speeds.first(), speeds.last()) {
-        (Some(lo), Some(hi)) if hi > lo => Ok(decel),
+        (Some(lo), Some(hi)) if hi > lo => {
+            // the run's length: the limit cycle, then the deceleration between the speeds
+            let duration = LIMIT_CYCLE_BUILD_TIME + (hi - lo) / decel;
+            let how = format!(
+                "{LIMIT_CYCLE_BUILD_TIME} s of limit cycle, then {:.4} to {:.4} m/s at {decel:e} \
+                m/s^2",
+                lo, hi
+            );
+            crate::limits::check(crate::limits::MAX_DURATION, duration, "--deceleration", &how)?;
+            crate::limits::check(
+                crate::limits::MAX_SAMPLES,
+                duration / NONLINEAR_OUTPUT_INTERVAL,
+                "--deceleration",
+                &format!("{how}, sampled every {NONLINEAR_OUTPUT_INTERVAL} s"),
+            )?;
+            Ok(decel)
+        }
         _ => Err(CliError::Usage(format!(
             "--nonlinear needs two different speeds in --speeds (the limit cycle is built at the \
              highest and the run decelerates to the lowest); got {}",
@@ -616,6 +640,7 @@ pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
                 "--speeds {m}: speeds must be positive"
             )));
         }
+        super::check_speed(v, &format!("--speeds {m}"))?;
         speeds.push(v);
     }
     speeds.sort_by(|a, b| a.total_cmp(b));

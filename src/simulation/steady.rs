@@ -564,6 +564,9 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
     // the --set paths and numbers are checked before anything runs
     super::overrides::vehicle_only(&args.set)?;
     let def = super::overrides::apply(&def, &args.set, &args.model)?;
+    for w in super::vehicle_warnings(&def, &args.model) {
+        super::warn_once(&w);
+    }
     let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
     let mut radii = Vec::new();
     for m in &crate::commands::shared_unit(&args.radius, "radius")? {
@@ -591,6 +594,7 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
         if v <= 0.0 {
             return Err(CliError::Usage(format!("--speed {m}: must be positive")));
         }
+        super::check_speed(v, &format!("--speed {m}"))?;
         running.push(Running::Speed(v));
     }
     for m in &crate::commands::shared_unit(&args.cant_deficiency, "cant-deficiency")? {
@@ -621,6 +625,12 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::Usage(format!("{}: gravity: {e}", args.model.display())))?,
         None => dycurv_multibody::STANDARD_GRAVITY,
     };
+    crate::limits::check(
+        crate::limits::MAX_CASES,
+        radii.len() as f64 * running.len() as f64 * banks.len() as f64,
+        "--radius/--degree, --speed/--cant-deficiency, --superelevation",
+        "every combination of the listed values is a case",
+    )?;
     let mut cases = Vec::new();
     // (running, superelevation) line of each case, for the plot
     let mut lines = Vec::new();
@@ -639,7 +649,14 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
                                 e.to_degrees()
                             )));
                         }
-                        c.sqrt()
+                        let v = c.sqrt();
+                        let typed = &args.cant_deficiency[k - args.speed.len()];
+                        super::check_speed(v, &format!(
+                            "--cant-deficiency {typed} (on radius {r:.1} m, superelevation \
+                            {:.3} deg, the speed {v:e} m/s)",
+                            e.to_degrees()
+                        ))?;
+                        v
                     }
                 };
                 cases.push(SteadyCase {

@@ -143,6 +143,11 @@ pub struct Summary {
     pub steady_state: serde_json::Value,
     /// Solver statistics.
     pub solver: serde_json::Value,
+    /// Every warning of the run, each a sentence with its reason: implausible values of the
+    /// vehicle or scenario (outside the range of rail vehicles, friction above 1, zero creep
+    /// coefficients; [`dycurv_rail::plausibility`]) and the RK4 step checks (also in
+    /// `solver.warnings`). Printed on stderr too.
+    pub warnings: Vec<String>,
 }
 
 impl Summary {
@@ -259,7 +264,24 @@ pub fn write_outputs_as(
 ) -> Result<Summary, CliError> {
     let t = &run.times;
     if t.is_empty() {
-        return Err(CliError::Internal("the run produced no samples".into()));
+        // not a bug but a model that cannot be evaluated where the run starts (values the
+        // checks let through, whose products are not finite): a solver failure with its report
+        return Err(match &run.result.error {
+            Some(e) => CliError::Solver {
+                context: format!(
+                    "{} at t = {:.6} s in mode {}, before the first sample",
+                    run.result.solver, e.t, e.mode
+                ),
+                source: Box::new(e.clone()),
+            },
+            None => CliError::Solver {
+                context: format!("{}: evaluating the outputs at t = 0", run.result.solver),
+                source: Box::new(std::io::Error::other(
+                    "the model's output channels are not finite at the initial state (check the \
+                    vehicle's values against the warnings above)",
+                )),
+            },
+        });
     }
     let outer = run.outer_sign();
     let outer_side = if outer > 0.0 { "left" } else { "right" };
@@ -481,6 +503,16 @@ pub fn write_outputs_as(
             "rear_wheelset_enters_curve_s": t_rear_in_curve,
             "settled": settled,
         }),
+        warnings: run
+            .rk4_checks
+            .iter()
+            .filter_map(|c| c.warning())
+            .chain(super::vehicle_warnings(
+                &run.vehicle,
+                std::path::Path::new(model_path),
+            ))
+            .chain(run.scenario.warnings.iter().cloned())
+            .collect(),
         solver: serde_json::json!({
             "name": run.result.solver,
             "completed": run.result.error.is_none(),
@@ -490,6 +522,7 @@ pub fn write_outputs_as(
             "failure": run.result.error.as_ref().map(|e| serde_json::json!({
                 "t": e.t,
                 "mode": e.mode,
+                "stiffest_state": run.stiffest,
                 "state": run
                     .state_names
                     .iter()

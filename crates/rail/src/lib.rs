@@ -7,8 +7,10 @@
 pub mod contact_geometry;
 pub mod creep;
 pub mod irregular_track;
+pub mod plausibility;
 pub mod profile;
 pub mod simpack;
+pub mod text;
 pub mod track;
 pub mod vehicle;
 pub mod wheel_rail_contact;

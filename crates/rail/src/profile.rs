@@ -200,6 +200,32 @@ pub enum ProfileError {
         /// Minimum.
         min: usize,
     },
+    /// A coordinate beyond [`MAX_COORDINATE`] (10 m) from the profile's origin: no wheel or
+    /// rail cross-section is that large (a unit mistake, or a corrupted point).
+    #[error("{source_name}:{line}: field `{field}`: {value} is more than 10 m from the profile's origin (in the file's units; a unit mistake?)")]
+    OutOfRange {
+        /// File path.
+        source_name: String,
+        /// 1-based line number.
+        line: usize,
+        /// `y` or `z`.
+        field: String,
+        /// The value in file units.
+        value: f64,
+    },
+    /// One point sticks out of the profile: the slopes on both sides of it are steeper than
+    /// [`SPIKE_SLOPE`] and of opposite sign.
+    #[error("{source_name}:{line}: field `z`: the point ({y}, {z}) is a spike: the profile climbs to it and falls back (or the reverse) at slopes steeper than 50 (89 deg) on both sides; a point out of place?")]
+    Spike {
+        /// File path.
+        source_name: String,
+        /// 1-based line number of the point.
+        line: usize,
+        /// `y` in file units.
+        y: f64,
+        /// `z` in file units.
+        z: f64,
+    },
     /// A transformation (e.g. the rail inclination) made the curve fold back on itself.
     #[error("{source_name}: {what} makes the profile fold back (y not monotone near y = {y_m} m)")]
     FoldsBack {
@@ -211,6 +237,13 @@ pub enum ProfileError {
         y_m: f64,
     },
 }
+
+/// Largest distance (m) of a profile point from the profile's origin: 10 m.
+pub const MAX_COORDINATE: f64 = 10.0;
+
+/// Slope (|dz/dy|) beyond which a point that the profile rises to and falls back from is a
+/// spike: 50, about 89 degrees (the shipped profiles' flange backs reach 320, but monotonically).
+pub const SPIKE_SLOPE: f64 = 50.0;
 
 /// A point of the interpolated profile: height and its first two derivatives with respect to y.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -302,6 +335,22 @@ impl Profile {
                 });
             }
         }
+        if let Some((p, field, v)) = raw.iter().find_map(|p| {
+            if p.y.abs() > MAX_COORDINATE {
+                Some((p, "y", p.y_file))
+            } else if p.z.abs() > MAX_COORDINATE {
+                Some((p, "z", p.z_file))
+            } else {
+                None
+            }
+        }) {
+            return Err(ProfileError::OutOfRange {
+                source_name,
+                line: p.line,
+                field: field.into(),
+                value: v,
+            });
+        }
         if raw.len() < MIN_POINTS {
             return Err(ProfileError::TooFewPoints {
                 source_name,
@@ -331,6 +380,21 @@ impl Profile {
                     line: b.line,
                     prev: a.y_file,
                     value: b.y_file,
+                });
+            }
+        }
+        // a spike: one point that the profile climbs to and falls back from (or the other way)
+        // at slopes steeper than SPIKE_SLOPE on both sides; a real profile's flange tip or
+        // gauge corner turns over several points, so that its slopes pass through zero
+        for w in raw.windows(3) {
+            let s1 = (w[1].z - w[0].z) / (w[1].y - w[0].y);
+            let s2 = (w[2].z - w[1].z) / (w[2].y - w[1].y);
+            if s1.abs() > SPIKE_SLOPE && s2.abs() > SPIKE_SLOPE && s1.signum() != s2.signum() {
+                return Err(ProfileError::Spike {
+                    source_name,
+                    line: w[1].line,
+                    y: w[1].y_file,
+                    z: w[1].z_file,
                 });
             }
         }
@@ -636,7 +700,7 @@ impl Profile {
 
 /// Reads a file to a string with a named error.
 pub(crate) fn read_text(path: &Path) -> Result<String, ProfileError> {
-    std::fs::read_to_string(path).map_err(|error| ProfileError::Io {
+    crate::text::read_to_string(path).map_err(|error| ProfileError::Io {
         source_name: path.display().to_string(),
         error,
     })

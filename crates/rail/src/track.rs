@@ -1252,7 +1252,7 @@ impl Track {
     /// Read and parse a track from a RON file.
     pub fn from_ron_file(path: &std::path::Path) -> Result<Track, TrackError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| TrackError::Io {
+        let text = crate::text::read_to_string(path).map_err(|e| TrackError::Io {
             source_name: name.clone(),
             message: e.to_string(),
         })?;

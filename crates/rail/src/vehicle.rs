@@ -473,7 +473,7 @@ pub struct VehicleParts {
 
 /// Read a vehicle file.
 pub fn load(path: &FsPath) -> Result<VehicleDef, VehicleError> {
-    let text = std::fs::read_to_string(path).map_err(|error| VehicleError::Io {
+    let text = crate::text::read_to_string(path).map_err(|error| VehicleError::Io {
         path: path.to_path_buf(),
         error,
     })?;
@@ -716,6 +716,14 @@ pub fn build(
         field: field.into(),
         message,
     };
+    // values more than 1000 times outside any rail vehicle's are refused (the warnings of
+    // that check are the program's to report)
+    if let Some(f) = crate::plausibility::check(def)
+        .into_iter()
+        .find(|f| f.severity == crate::plausibility::Severity::Refusal)
+    {
+        return Err(invalid(&f.field, f.message));
+    }
     let g = match def.gravity {
         Some(v) => c.pos("gravity", v, Quantity::Acceleration)?,
         None => dycurv_multibody::STANDARD_GRAVITY,

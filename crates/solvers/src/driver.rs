@@ -285,6 +285,14 @@ fn validate(
     if o.max_steps == 0 {
         return b("Options::max_steps", "must be at least 1".into());
     }
+    if let Some(r) = o.max_steps_per_second {
+        if !(r.is_finite() && r > 0.0) {
+            return b(
+                "Options::max_steps_per_second",
+                format!("must be positive and finite, got {r}"),
+            );
+        }
+    }
     if o.max_event_iterations == 0 {
         return b("Options::max_event_iterations", "must be at least 1".into());
     }
@@ -627,7 +635,30 @@ impl<'p> Run<'p> {
                     None,
                 ));
             }
-            match eng.advance(tout, t_stop, left)? {
+            // the work limit per simulated second: the steps allowed up to `tout`
+            let (budget, rate_limited) = match self.opts.max_steps_per_second {
+                Some(rate) => {
+                    let allowed = (rate * (tout - self.t0)).max(0.0) as u64;
+                    let allowed = allowed.max(self.opts.step_rate_grace);
+                    let room = allowed.saturating_sub(used);
+                    if room < left {
+                        (room, true)
+                    } else {
+                        (left, false)
+                    }
+                }
+                None => (left, false),
+            };
+            if rate_limited && budget == 0 {
+                return Err(self.step_rate_failure(eng, used));
+            }
+            let advanced = match eng.advance(tout, t_stop, budget) {
+                Err(_) if rate_limited && eng.stats().steps >= used + budget => {
+                    return Err(self.step_rate_failure(eng, eng.stats().steps));
+                }
+                other => other?,
+            };
+            match advanced {
                 Advance::Reached => {
                     let t = eng.t();
                     let ts = self.clock.next();
@@ -654,6 +685,22 @@ impl<'p> Run<'p> {
                 }
             }
         }
+    }
+
+    /// The failure of a run stopped by [`Options::max_steps_per_second`] after `steps` steps.
+    fn step_rate_failure<E: Engine>(&self, eng: &mut E, steps: u64) -> Failure {
+        let t = eng.t();
+        let elapsed = t - self.t0;
+        Failure::new(
+            ErrorKind::StepRate {
+                steps,
+                elapsed,
+                limit: self.opts.max_steps_per_second.unwrap_or(f64::INFINITY),
+                mean_step: elapsed / steps.max(1) as f64,
+            },
+            t,
+            Some(eng.y().to_vec()),
+        )
     }
 
     fn at_stop<E: Engine>(&mut self, eng: &mut E) -> Result<(), Failure> {

@@ -73,6 +73,19 @@ pub enum ErrorKind {
         /// The budget.
         max_steps: u64,
     },
+    /// The work per simulated second exceeded [`crate::Options::max_steps_per_second`]: the
+    /// step size collapsed (or the model is so stiff that the solver creeps).
+    #[error("work limit: {steps} steps in {elapsed:.3e} s of simulated time, more than {limit:e} steps per simulated second (mean step {mean_step:.3e} s)")]
+    StepRate {
+        /// Steps taken.
+        steps: u64,
+        /// Simulated time elapsed (s).
+        elapsed: f64,
+        /// The limit (steps per simulated second).
+        limit: f64,
+        /// Mean step over the run so far (s).
+        mean_step: f64,
+    },
     /// The solver took many steps without advancing time (step size below round-off), e.g.
     /// because the model fails just beyond some time whatever the step.
     #[error("solver stalled: {steps} steps without advancing t{}", last_model_error.as_ref().map(|e| format!(" (last model report: {e})")).unwrap_or_default())]

@@ -86,6 +86,15 @@ pub struct Options {
     pub atol: Tolerance,
     /// Budget of internal steps for the whole run (all segments between events together).
     pub max_steps: u64,
+    /// Limit on the work per simulated second: `Some(rate)` stops the run with
+    /// [`crate::ErrorKind::StepRate`] as soon as, beyond the first [`Options::step_rate_grace`]
+    /// steps, more than `rate` steps have been taken per second of simulated time elapsed (a
+    /// step size that collapsed, a model so stiff that the solver creeps): a report with the
+    /// time, mode and state instead of running on until `max_steps`. `None` = no limit.
+    pub max_steps_per_second: Option<f64>,
+    /// Steps taken before [`Options::max_steps_per_second`] is applied (a start-up transient
+    /// or a first impact may take many short steps).
+    pub step_rate_grace: u64,
     /// Maximum method order (CVODE BDF <= 5, Adams <= 12, IDA <= 5); `None` = solver default.
     pub max_order: Option<usize>,
     /// Initial step size for the first step of the run; `None` = solver's estimate. After
@@ -150,7 +159,8 @@ pub struct Options {
 }
 
 impl Default for Options {
-    /// `t_end = 1 s`, `rtol = 1e-6`, `atol = 1e-8`, 10 million steps, no output grid, 20 event
+    /// `t_end = 1 s`, `rtol = 1e-6`, `atol = 1e-8`, 10 million steps (no limit per simulated
+    /// second; 10 000 steps of grace if one is set), no output grid, 20 event
     /// iterations, chattering = more than 50 events within 10 ms, RK4 localisation to 1e-12
     /// relative, look-ahead 1e-9 s, CalcIC at start, CVODE BDF stability limit detection on.
     fn default() -> Self {
@@ -159,6 +169,8 @@ impl Default for Options {
             rtol: 1e-6,
             atol: Tolerance::Scalar(1e-8),
             max_steps: 10_000_000,
+            max_steps_per_second: None,
+            step_rate_grace: 10_000,
             max_order: None,
             h0: None,
             hmax: None,

@@ -558,7 +558,7 @@ impl Prepared {
 impl ContactFunctions {
     /// Reads the RON file.
     pub fn load(path: &Path) -> Result<ContactFunctions, GeometryError> {
-        let text = std::fs::read_to_string(path).map_err(|error| GeometryError::Io {
+        let text = crate::text::read_to_string(path).map_err(|error| GeometryError::Io {
             path: path.to_path_buf(),
             error,
         })?;

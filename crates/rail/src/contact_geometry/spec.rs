@@ -7,6 +7,23 @@ use serde::{Deserialize, Serialize};
 use super::GeometryError;
 use crate::profile::{resolve_relative, LengthUnit, Profile, ProfileKind};
 
+/// Largest number of rows of a geometry table (one contact solve each): 200 000 rows, a
+/// range of +-1 m at 0.01 mm, far beyond any use; a larger table is refused naming the
+/// estimate (the remedy is the spec's own `shift.step` or range).
+pub const MAX_ROWS: u64 = 200_000;
+
+/// Smallest `numerics.sample_step` (m): 0.1 um. The contact search samples the wheel profile
+/// every step; below this the samples resolve nothing a profile's points define and their
+/// number (profile width over step) grows without bound.
+pub const MIN_SAMPLE_STEP: f64 = 1e-7;
+
+/// Largest number of samples of a wheel profile in the contact search (its width over
+/// `numerics.sample_step`): 100 000, a 10 m wide profile at the 0.1 mm default.
+pub const MAX_PROFILE_SAMPLES: u64 = 100_000;
+
+/// Smallest conicity amplitude (m): 1 um.
+pub const MIN_CONICITY_AMPLITUDE: f64 = 1e-6;
+
 /// Lateral placement of the wheels on the axle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -178,13 +195,22 @@ pub struct GeometrySpec {
     pub step: f64,
     /// Conicity amplitude (m).
     pub conicity_amplitude: f64,
+    /// Implausible but usable values (a wheel radius or gauge outside rail vehicles'), each a
+    /// sentence naming the file and field.
+    pub warnings: Vec<String>,
+}
+
+fn nominal_value(r: NominalRadius) -> f64 {
+    match r {
+        NominalRadius::TapeCircle(v) | NominalRadius::CentredRollingRadius(v) => v,
+    }
 }
 
 impl GeometrySpec {
     /// Reads and validates a spec file and the profiles it names.
     pub fn load(path: impl AsRef<Path>) -> Result<GeometrySpec, GeometryError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|error| GeometryError::Io {
+        let text = crate::text::read_to_string(path).map_err(|error| GeometryError::Io {
             path: path.to_path_buf(),
             error,
         })?;
@@ -222,6 +248,23 @@ impl GeometrySpec {
             Some(v) if v.is_finite() && v < 0.0 => u.to_si(v),
             Some(v) => return Err(bad("shift.min", format!("must be negative, found {v}"))),
         };
+        // the number of rows, estimated in floating point before any integer is formed: a
+        // range of 1e23 or a step of 1e-30 must be refused here, not overflow a row index
+        let rows_estimate = (smax - smin) / step + 1.0;
+        if !(rows_estimate <= MAX_ROWS as f64) {
+            return Err(bad(
+                "shift",
+                format!(
+                    "the range {} to {} in steps of {} is about {rows_estimate:.3e} rows, above \
+                    the limit of {MAX_ROWS} rows (a contact solve each): choose a larger step \
+                    or a smaller range (a wheelset's lateral shift on its rails is a few tens \
+                    of mm)",
+                    u.from_si(smin),
+                    u.from_si(smax),
+                    file.shift.step
+                ),
+            ));
+        }
         let k_max = (smax / step + 1e-9).floor() as i64;
         let k_min = (smin / step - 1e-9).ceil() as i64;
         if k_max < 2 || k_min > -2 {
@@ -230,13 +273,18 @@ impl GeometrySpec {
                 "the range must hold at least two steps each side of zero".into(),
             ));
         }
-        if k_max - k_min > 200_000 {
+        let conicity_amplitude = pos("conicity_amplitude", file.conicity_amplitude)?;
+        if conicity_amplitude < MIN_CONICITY_AMPLITUDE {
             return Err(bad(
-                "shift",
-                "more than 200000 steps: choose a larger step".into(),
+                "conicity_amplitude",
+                format!(
+                    "{} is below {MIN_CONICITY_AMPLITUDE} m (1 um): the equivalent conicity is \
+                    a regression of the rolling-radius difference over the amplitude, which \
+                    below the profiles' resolution is round-off (EN 15302 uses 1 to 6 mm)",
+                    file.conicity_amplitude
+                ),
             ));
         }
-        let conicity_amplitude = pos("conicity_amplitude", file.conicity_amplitude)?;
         let inclination = match file.rail_inclination {
             None => 0.0,
             Some(n) if n.is_finite() && n > 1.0 => (1.0 / n).atan(),
@@ -256,6 +304,17 @@ impl GeometrySpec {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(f, format!("must be a positive number (m), found {v}")));
             }
+        }
+        if nm.sample_step < MIN_SAMPLE_STEP {
+            return Err(bad(
+                "numerics.sample_step",
+                format!(
+                    "{} m is below {MIN_SAMPLE_STEP} m (0.1 um): the contact search evaluates \
+                    the wheel profile at every sample, and a profile's points are not known to \
+                    that precision (the default is 0.1 mm)",
+                    nm.sample_step
+                ),
+            ));
         }
         let load = |rel: &Path,
                     kind: ProfileKind,
@@ -283,6 +342,22 @@ impl GeometrySpec {
             Some(p) => load(p, ProfileKind::Wheel, "wheel_right")?,
             None => (wl.clone(), wl_path.clone()),
         };
+        for (w, p) in [(&wl, &wl_path), (&wr, &wr_path)] {
+            let samples = (w.y_max() - w.y_min()) / nm.sample_step;
+            if !(samples <= MAX_PROFILE_SAMPLES as f64) {
+                return Err(bad(
+                    "numerics.sample_step",
+                    format!(
+                        "the wheel profile {} is {} m wide: at a sample step of {} m that is \
+                        about {samples:.3e} samples per contact solve, above the limit of \
+                        {MAX_PROFILE_SAMPLES}",
+                        p.display(),
+                        w.y_max() - w.y_min(),
+                        nm.sample_step
+                    ),
+                ));
+            }
+        }
         let (rl, rl_path) = load(&file.rail, ProfileKind::Rail, "rail")?;
         let (rr, rr_path) = match &file.rail_right {
             Some(p) => load(p, ProfileKind::Rail, "rail_right")?,
@@ -341,6 +416,23 @@ impl GeometrySpec {
             Some(r) => radius(r, "radius_right")?,
             None => rad_l,
         };
+        // the wheel radii and the gauge against rail vehicles' (a wheel radius of 1e-320 m is
+        // refused, one of 2 m a warning)
+        let mut warnings = Vec::new();
+        for (field, v) in [
+            ("radius", nominal_value(rad_l)),
+            ("radius_right", nominal_value(rad_r)),
+            ("gauge", gauge),
+        ] {
+            if let Some(f) = crate::plausibility::check_value(field, v) {
+                match f.severity {
+                    crate::plausibility::Severity::Refusal => return Err(bad(field, f.message)),
+                    crate::plausibility::Severity::Warning => {
+                        warnings.push(format!("{}: {f}", path.display()))
+                    }
+                }
+            }
+        }
         let left = SideSpec {
             tape_offset: tape_offset(&wl, "wheel")?,
             wheel: wl,
@@ -375,6 +467,7 @@ impl GeometrySpec {
             k_max,
             step,
             conicity_amplitude,
+            warnings,
         })
     }
 

@@ -618,6 +618,16 @@ fn equivalent_conicity(
     let sxx: f64 = xs.iter().map(|x| (x - xm) * (x - xm)).sum();
     let sxd: f64 = xs.iter().zip(&ds).map(|(x, d)| (x - xm) * (d - dm)).sum();
     let slope = sxd / sxx;
+    if !(slope.is_finite() && dm.is_finite()) {
+        return Err(GeometryError::InvalidSpec {
+            path: spec.path.clone(),
+            field: "conicity_amplitude".into(),
+            message: format!(
+                "the regression of the rolling-radius difference over +-{amp} m is not finite \
+                (slope {slope}): the amplitude is too small for the profiles"
+            ),
+        });
+    }
     // Linear conicity: least-squares slope of Δr over 9 points in ±eps.
     let eps = (spec.step).min(amp / 20.0);
     let mut sxy = 0.0;
