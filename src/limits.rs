@@ -64,9 +64,12 @@ pub const MAX_TRACK_ROWS: Limit = Limit {
     value: 2e6,
 };
 
-/// Steps per simulated second beyond which a variable-step solver is stopped (mean step
-/// below 1 us): 1 million. The baseline runs take 300 to 2000 steps per second.
-pub const MAX_STEPS_PER_SECOND: f64 = 1e6;
+/// Steps per simulated second beyond which a variable-step solver is stopped (a mean step
+/// below 50 us): 20 000. The shipped runs take 40 (the 2.5 degree entry) to 620 (the
+/// irregular entry, 225 contact events) steps per second with CVODE at `rtol` 1e-6; a tread
+/// `f33` raised 1e5 times made CVODE creep at 165 000 (6 us steps, 0.6 s in 21 s of wall
+/// time), and is now stopped after about 4 s.
+pub const MAX_STEPS_PER_SECOND: f64 = 2e4;
 
 /// Steps a variable-step solver may take before [`MAX_STEPS_PER_SECOND`] is checked (start-up
 /// and a first impact take many short steps).

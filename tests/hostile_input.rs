@@ -232,6 +232,7 @@ fn implausible_values_are_warnings_with_their_reason() {
             "wheelset.contact.mu_flange=5",
             "wheelset.contact.flange.f11=0",
             "carbody.height_above_secondary=20",
+            "wheelset.contact.creep_law=LinearKalker",
         ],
     );
     assert!(matches!(code, Some(0) | Some(3)), "{err}");
@@ -245,6 +246,8 @@ fn implausible_values_are_warnings_with_their_reason() {
         "wheelset.contact.mu_flange",
         "wheelset.contact.flange.f11",
         "carbody.height_above_secondary",
+        // a parameter the model does not use with Kalker's linear theory
+        "wheelset.contact.mu_tread",
     ] {
         let w = warnings
             .iter()

@@ -251,11 +251,16 @@ impl Measure {
 }
 
 impl fmt::Display for Measure {
+    /// As typed, the number in exponent form when it is very large or very small (`1e308`,
+    /// not its 309 digits).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match &self.unit {
-            Some(u) => write!(f, "{}{u}", self.value),
-            None => write!(f, "{}", self.value),
-        }
+        let v = self.value;
+        let number = if v != 0.0 && !(1e-6..1e15).contains(&v.abs()) {
+            format!("{v:e}")
+        } else {
+            format!("{v}")
+        };
+        write!(f, "{number}{}", self.unit.as_deref().unwrap_or(""))
     }
 }
 

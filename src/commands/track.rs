@@ -42,7 +42,7 @@ pub fn main(args: &TrackArgs) -> Result<(), CliError> {
     }
     if step > track.length() {
         return Err(CliError::Usage(format!(
-            "--step {step} m is longer than the track ({:.3} m): the table would have no row \
+            "--step {step:e} m is longer than the track ({:.3} m): the table would have no row \
              between its ends",
             track.length()
         )));
@@ -52,7 +52,7 @@ pub fn main(args: &TrackArgs) -> Result<(), CliError> {
         crate::limits::MAX_TRACK_ROWS,
         rows,
         "--step",
-        &format!("{:.0} m of track every {step} m", track.length()),
+        &format!("{:.0} m of track every {step:e} m", track.length()),
     )?;
     let n = rows as usize;
     let mut dir = RunDir::create(&args.out, std::env::args().collect::<Vec<_>>().join(" "))?;

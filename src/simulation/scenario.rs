@@ -423,7 +423,7 @@ fn plausibility(
         return Err(bad(
             "leading_wheelset_start",
             format!(
-                "the run goes from arc length {lead_start:e} m to {end:e} m: beyond \
+                "the run goes from arc length {lead_start:.4e} m to {end:.4e} m: beyond \
                 {MAX_ARC_LENGTH:e} m in magnitude arc lengths (doubles) no longer resolve the \
                 wheelsets' motion"
             ),
@@ -441,7 +441,7 @@ fn plausibility(
             return Err(bad(
                 &field,
                 format!(
-                    "{length:e} m is shorter than {MIN_SECTION_LENGTH} m: a section that short \
+                    "{length:.4e} m is shorter than {MIN_SECTION_LENGTH} m: a section that short \
                     is a kink, its spiral's curvature rate 1/(R L) beyond any track"
                 ),
             ));
@@ -449,7 +449,7 @@ fn plausibility(
         if length > MAX_ARC_LENGTH {
             return Err(bad(
                 &field,
-                format!("{length:e} m is longer than {MAX_ARC_LENGTH:e} m (10 000 km)"),
+                format!("{length:.4e} m is longer than {MAX_ARC_LENGTH:e} m (10 000 km)"),
             ));
         }
         total += length;

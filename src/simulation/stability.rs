@@ -601,7 +601,7 @@ fn nonlinear_arguments(
             // the run's length: the limit cycle, then the deceleration between the speeds
             let duration = LIMIT_CYCLE_BUILD_TIME + (hi - lo) / decel;
             let how = format!(
-                "{LIMIT_CYCLE_BUILD_TIME} s of limit cycle, then {:.4} to {:.4} m/s at {decel:e} \
+                "{LIMIT_CYCLE_BUILD_TIME} s of limit cycle, then {:.4} to {:.4} m/s at {decel:.4e} \
                 m/s^2",
                 lo, hi
             );

@@ -169,11 +169,11 @@ pub fn check_value(field: &str, value_si: f64) -> Option<Finding> {
     };
     let message = match severity {
         Severity::Refusal => format!(
-            "{value_si:e}{unit} (SI) is {how} any rail vehicle's ({range}): the model's \
+            "{value_si:.4e}{unit} (SI) is {how} any rail vehicle's ({range}): the model's \
              small-displacement equations mean nothing there and its products overflow"
         ),
         Severity::Warning => format!(
-            "{value_si:e}{unit} (SI) is {how} the plausible range of rail vehicles ({range}); \
+            "{value_si:.4e}{unit} (SI) is {how} the plausible range of rail vehicles ({range}); \
              the run goes on: check the value and its unit"
         ),
     };
@@ -330,24 +330,47 @@ pub fn check(def: &VehicleDef) -> Vec<Finding> {
     out
 }
 
-/// Parameters this model's degrees of freedom never use, each a warning naming the field:
-/// the primary suspension has no vertical spring (B-1: it is rigid vertically, the truck
-/// frame's height and roll follow its wheelsets), so nothing in the file can set one; the
-/// wheelset's `roll_inertia` enters only through the truck frame's roll coupling, which the
-/// model has. What the model leaves out altogether: the carbody's bounce and pitch (its
-/// height is the mean of its trucks'), so the secondary vertical springs act only in roll,
-/// as a roll stiffness `kz d_s^2` per side pair: a vertical damping `cz` acts in the carbody's
-/// roll alone too. These are reported when they are set to values that a model with those
-/// freedoms would need and this one ignores: a secondary vertical stiffness or damping is
-/// used (roll) and so is not reported. The one set of values the model ignores completely is
-/// the forced-steering gains without their linkage, which the builder refuses.
+/// Parameters the model never uses with the rest of the definition, each a warning naming
+/// the field and why:
+/// - with `creep_law: LinearKalker` (Kalker's linear theory, no saturation) the tread friction
+///   `mu_tread` enters no force, and the flange friction `mu_flange` only Nadal's limit of the
+///   running-safety summary;
+/// - with conical wheels without a flange cone (`Conical(flange: None)`) no wheel ever reaches
+///   its flange, so the flange patch's creep coefficients and `mu_flange` (and a compliant
+///   `flange_contact`) are never used.
+///
+/// Every other field acts through a degree of freedom. (The secondary vertical springs `kz`,
+/// `cz`, for instance, give the carbody, which has no bounce, its roll stiffness and damping
+/// relative to the truck frames: `kz = 0` changes a curve entry's flanging force by about 1 %
+/// and leaves `dycurv steady`'s carbody roll without any equilibrium.)
 pub fn unused_parameters(def: &VehicleDef) -> Vec<Finding> {
+    let c = &def.wheelset.contact;
     let mut out = Vec::new();
-    // the secondary's vertical spring acts only through the carbody's roll relative to the
-    // truck frames: with the carbody's roll inertia... (reported when the springs have no
-    // lever: a zero half spacing is refused by the builder)
-    let _ = def;
-    out.retain(|_: &Finding| true);
+    let warn = |field: &str, message: &str| Finding {
+        field: field.to_string(),
+        severity: Severity::Warning,
+        message: message.to_string(),
+    };
+    if c.creep_law == crate::creep::CreepModel::LinearKalker {
+        out.push(warn(
+            "wheelset.contact.mu_tread",
+            "not used: creep_law LinearKalker has no saturation, so the tread friction \
+             enters no force",
+        ));
+    }
+    if let GeometrySource::Conical { flange: None, .. } = c.geometry {
+        out.push(warn(
+            "wheelset.contact.flange",
+            "not used: conical wheels without a flange cone never reach their flanges, so \
+             the flange patch's creep coefficients and mu_flange act nowhere",
+        ));
+    } else if c.creep_law == crate::creep::CreepModel::LinearKalker {
+        out.push(warn(
+            "wheelset.contact.mu_flange",
+            "used only in Nadal's flange-climb limit of the running-safety summary: creep_law \
+             LinearKalker has no saturation, so no force depends on it",
+        ));
+    }
     out
 }
 
