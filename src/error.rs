@@ -7,7 +7,7 @@
 //! |------|---------|
 //! | 0 | success |
 //! | 1 | internal error (a bug in dycurv, or a feature not implemented yet) |
-//! | 2 | bad input: command-line usage, a missing, unreadable or malformed file, invalid model data, an unusable output folder |
+//! | 2 | bad input: command-line usage, a missing, unreadable or malformed file, invalid model data, an input beyond a work limit ([`crate::limits`]), an unusable output folder |
 //! | 3 | solver failure: the integration stopped; results up to the failure are kept in the output folder, which is marked `INCOMPLETE` (a `steady` sweep or a `batch` with failed cases finishes its folder, every case with its row, and still exits 3) |
 
 use std::error::Error as StdError;

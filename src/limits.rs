@@ -150,7 +150,10 @@ mod tests {
         let e = check(MAX_RK4_STEPS, 9e12, "--rk4-step", "9 s at 1e-12 s").unwrap_err();
         assert_eq!(e.exit_code(), 2);
         let m = e.to_string();
-        assert!(m.contains("--rk4-step") && m.contains("--allow-large"), "{m}");
+        assert!(
+            m.contains("--rk4-step") && m.contains("--allow-large"),
+            "{m}"
+        );
         assert!(m.contains("9.000e12 RK4 steps"), "{m}");
         assert!(check(MAX_RK4_STEPS, f64::INFINITY, "x", "y").is_err());
         assert!(check(MAX_RK4_STEPS, f64::NAN, "x", "y").is_err());

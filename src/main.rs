@@ -36,7 +36,8 @@ Exit codes:
   0  success
   1  internal error (a bug in dycurv, or a subcommand not implemented yet)
   2  bad input: usage, a missing, unreadable or malformed file (the message names file, line \
-and field), invalid model data, an unusable output folder
+and field), invalid model data, an input beyond a work limit (the message gives the estimate; \
+--allow-large lifts the limits), an unusable output folder
   3  solver failure: results up to the failure are kept, the output folder is marked INCOMPLETE
      (a steady sweep or a batch with failed cases finishes its folder, the failed rows saying why)";
 

@@ -30,7 +30,10 @@ fn scenario_variant(name: &str, edits: &[(&str, &str)]) -> PathBuf {
 fn quick_scenario() -> PathBuf {
     scenario_variant(
         "hostile-quick",
-        &[("duration: 2.0", "duration: 0.3"), ("steady_window: 0.5", "steady_window: 0.1")],
+        &[
+            ("duration: 2.0", "duration: 0.3"),
+            ("steady_window: 0.5", "steady_window: 0.1"),
+        ],
     )
 }
 
@@ -73,10 +76,28 @@ fn refused(tag: &str, args: &[&str], named: &[&str]) -> String {
 #[test]
 fn geometry_ranges_steps_and_sizes_are_named_errors() {
     for (k, (edit, named)) in [
-        (("shift: (max: 0.5, step: 0.0025)", "shift: (max: 1e23, step: 0.0025)"), "shift"),
-        (("shift: (max: 0.5, step: 0.0025)", "shift: (max: 0.5, step: 1e-30)"), "shift"),
-        (("conicity_amplitude: 0.1", "conicity_amplitude: 1e-300"), "conicity_amplitude"),
-        (("CentredRollingRadius(14.0)", "CentredRollingRadius(1e-320)"), "radius"),
+        (
+            (
+                "shift: (max: 0.5, step: 0.0025)",
+                "shift: (max: 1e23, step: 0.0025)",
+            ),
+            "shift",
+        ),
+        (
+            (
+                "shift: (max: 0.5, step: 0.0025)",
+                "shift: (max: 0.5, step: 1e-30)",
+            ),
+            "shift",
+        ),
+        (
+            ("conicity_amplitude: 0.1", "conicity_amplitude: 1e-300"),
+            "conicity_amplitude",
+        ),
+        (
+            ("CentredRollingRadius(14.0)", "CentredRollingRadius(1e-320)"),
+            "radius",
+        ),
     ]
     .into_iter()
     .enumerate()
@@ -103,8 +124,10 @@ fn a_spiked_profile_point_is_reported_against_the_profile_file_and_point() {
         .map(|(i, l)| {
             if i == spiked {
                 let mut it = l.split_whitespace();
-                let (y, z): (f64, f64) =
-                    (it.next().unwrap().parse().unwrap(), it.next().unwrap().parse().unwrap());
+                let (y, z): (f64, f64) = (
+                    it.next().unwrap().parse().unwrap(),
+                    it.next().unwrap().parse().unwrap(),
+                );
                 format!("{y:.10} {:.10}", z + 0.5)
             } else {
                 l.to_string()
@@ -115,7 +138,10 @@ fn a_spiked_profile_point_is_reported_against_the_profile_file_and_point() {
     std::fs::write(&profile, lines.join("\n") + "\n").unwrap();
     let shipped = format!("{}/aar-1in20-new.profile", profiles().display());
     let spiked_path = profile.display().to_string();
-    let spec = spec_variant("hostile-spiked", &[(shipped.as_str(), spiked_path.as_str())]);
+    let spec = spec_variant(
+        "hostile-spiked",
+        &[(shipped.as_str(), spiked_path.as_str())],
+    );
     let err = refused(
         "spiked",
         &["geometry", spec.to_str().unwrap()],
@@ -128,8 +154,14 @@ fn a_spiked_profile_point_is_reported_against_the_profile_file_and_point() {
 fn work_beyond_the_limits_is_refused_with_the_estimate_and_the_option() {
     let s = ["--scenario", SHORT];
     for (k, (extra, named)) in [
-        (vec!["--set", "scenario.duration=1e308"], vec!["duration", "--allow-large"]),
-        (vec!["--set", "scenario.duration=1e30"], vec!["duration", "seconds of simulated time"]),
+        (
+            vec!["--set", "scenario.duration=1e308"],
+            vec!["duration", "--allow-large"],
+        ),
+        (
+            vec!["--set", "scenario.duration=1e30"],
+            vec!["duration", "seconds of simulated time"],
+        ),
         (
             vec!["--set", "scenario.output_interval=1e-9"],
             vec!["output_interval", "samples", "--allow-large"],
@@ -148,7 +180,13 @@ fn work_beyond_the_limits_is_refused_with_the_estimate_and_the_option() {
         refused(&format!("limit-{k}"), &a, &named);
     }
     // --allow-large lifts a limit a million times, not without end
-    let mut a = vec!["run", MODEL, "--allow-large", "--set", "scenario.duration=1e308"];
+    let mut a = vec![
+        "run",
+        MODEL,
+        "--allow-large",
+        "--set",
+        "scenario.duration=1e308",
+    ];
     a.extend(s);
     refused("limit-lifted", &a, &["beyond even --allow-large"]);
 }
@@ -157,28 +195,70 @@ fn work_beyond_the_limits_is_refused_with_the_estimate_and_the_option() {
 fn nonlinear_continuation_and_batch_sizes_are_refused_before_running() {
     refused(
         "decel",
-        &["stability", MODEL, "--speeds", "40,80mph", "--nonlinear", "--deceleration", "1e-300"],
+        &[
+            "stability",
+            MODEL,
+            "--speeds",
+            "40,80mph",
+            "--nonlinear",
+            "--deceleration",
+            "1e-300",
+        ],
         &["--deceleration", "seconds of simulated time"],
     );
     // a million cases
     let values: Vec<String> = (0..1000).map(|i| format!("{}", 1.0e5 + i as f64)).collect();
     let kx = format!("truck.primary.kx={}", values.join(","));
-    let mu: Vec<String> = (0..1000).map(|i| format!("{}", 0.1 + 1e-4 * i as f64)).collect();
+    let mu: Vec<String> = (0..1000)
+        .map(|i| format!("{}", 0.1 + 1e-4 * i as f64))
+        .collect();
     let mu = format!("wheelset.contact.mu_flange={}", mu.join(","));
     refused(
         "batch-cases",
-        &["batch", MODEL, "--scenarios", SHORT, "--vary", &kx, "--vary", &mu, "--summary-only"],
+        &[
+            "batch",
+            MODEL,
+            "--scenarios",
+            SHORT,
+            "--vary",
+            &kx,
+            "--vary",
+            &mu,
+            "--summary-only",
+        ],
         &["--vary", "1.000e6 batch cases"],
     );
-    refused("track-step", &["track", SHORT, "--step", "1e308m"], &["--step", "longer than the track"]);
+    refused(
+        "track-step",
+        &["track", SHORT, "--step", "1e308m"],
+        &["--step", "longer than the track"],
+    );
     refused(
         "steady-speed",
-        &["steady", MODEL, "--degree", "5", "--speed", "1e308", "--superelevation", "6.2"],
+        &[
+            "steady",
+            MODEL,
+            "--degree",
+            "5",
+            "--speed",
+            "1e308",
+            "--superelevation",
+            "6.2",
+        ],
         &["--speed 1e308", "1000 times"],
     );
     refused(
         "cant-deficiency",
-        &["steady", MODEL, "--degree", "5", "--cant-deficiency", "1e308", "--superelevation", "6.2"],
+        &[
+            "steady",
+            MODEL,
+            "--degree",
+            "5",
+            "--cant-deficiency",
+            "1e308",
+            "--superelevation",
+            "6.2",
+        ],
         &["--cant-deficiency 1e308"],
     );
 }
@@ -187,14 +267,32 @@ fn nonlinear_continuation_and_batch_sizes_are_refused_before_running() {
 fn values_that_gave_internal_errors_are_named() {
     for (k, (set, field)) in [
         ("truck.secondary_height=1e30", "truck.secondary_height"),
-        ("truck.secondary.yaw.band_slope=1e-320", "truck.secondary.yaw.band_slope"),
+        (
+            "truck.secondary.yaw.band_slope=1e-320",
+            "truck.secondary.yaw.band_slope",
+        ),
         ("wheelset.roll_inertia=1e308", "wheelset.roll_inertia"),
-        ("wheelset.contact.mu_flange=1e308", "wheelset.contact.mu_flange"),
+        (
+            "wheelset.contact.mu_flange=1e308",
+            "wheelset.contact.mu_flange",
+        ),
         ("truck.half_wheelbase=1e-30", "truck.half_wheelbase"),
-        ("carbody.height_above_secondary=2.9e6", "carbody.height_above_secondary"),
-        ("scenario.track.sections.0.length=1e30", "track.sections[0].length"),
-        ("scenario.track.sections.1.length=1e-300", "track.sections[1].length"),
-        ("scenario.leading_wheelset_start=-1e308", "leading_wheelset_start"),
+        (
+            "carbody.height_above_secondary=2.9e6",
+            "carbody.height_above_secondary",
+        ),
+        (
+            "scenario.track.sections.0.length=1e30",
+            "track.sections[0].length",
+        ),
+        (
+            "scenario.track.sections.1.length=1e-300",
+            "track.sections[1].length",
+        ),
+        (
+            "scenario.leading_wheelset_start=-1e308",
+            "leading_wheelset_start",
+        ),
     ]
     .into_iter()
     .enumerate()
@@ -221,7 +319,11 @@ fn quick_run(tag: &str, sets: &[&str]) -> (Option<i32>, String, serde_json::Valu
     let summary = std::fs::read_to_string(out.join("summary.json"))
         .unwrap_or_else(|e| panic!("{sets:?}: no summary ({e}): {err}"));
     let _ = std::fs::remove_dir_all(&out);
-    (o.status.code(), err, serde_json::from_str(&summary).unwrap())
+    (
+        o.status.code(),
+        err,
+        serde_json::from_str(&summary).unwrap(),
+    )
 }
 
 #[test]
@@ -253,7 +355,10 @@ fn implausible_values_are_warnings_with_their_reason() {
             .iter()
             .find(|w| w.contains(&format!("`{field}`")))
             .unwrap_or_else(|| panic!("no warning for {field}: {warnings:?}"));
-        assert!(err.contains(&format!("warning: {w}")), "{field} not on stderr: {err}");
+        assert!(
+            err.contains(&format!("warning: {w}")),
+            "{field} not on stderr: {err}"
+        );
     }
     // the shipped car has none
     let (code, err, summary) = quick_run("nowarn", &[]);
@@ -321,8 +426,17 @@ fn a_run_owns_its_folder_and_removes_an_earlier_runs_files() {
     let scn = scn.to_str().unwrap();
     let batch = |speeds: &str| {
         let o = dycurv(&[
-            "batch", MODEL, "--scenarios", scn, "--vary", speeds, "--summary-only", "--jobs", "2",
-            "--out", o_s,
+            "batch",
+            MODEL,
+            "--scenarios",
+            scn,
+            "--vary",
+            speeds,
+            "--summary-only",
+            "--jobs",
+            "2",
+            "--out",
+            o_s,
         ]);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     };
@@ -330,18 +444,33 @@ fn a_run_owns_its_folder_and_removes_an_earlier_runs_files() {
     assert_eq!(listing(&out.join("cases")).len(), 2);
     // a smaller batch into the larger one's folder: only its own case is left
     batch("scenario.speed=45");
-    assert_eq!(listing(&out.join("cases")).len(), 1, "{:?}", listing(&out.join("cases")));
+    assert_eq!(
+        listing(&out.join("cases")).len(),
+        1,
+        "{:?}",
+        listing(&out.join("cases"))
+    );
     // a run into the batch's folder: no batch table, no cases
     let o = dycurv(&["run", MODEL, "--scenario", scn, "--out", o_s]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let files = listing(&out);
-    assert!(!files.iter().any(|f| f == "cases" || f.starts_with("batch.")), "{files:?}");
+    assert!(
+        !files
+            .iter()
+            .any(|f| f == "cases" || f.starts_with("batch.")),
+        "{files:?}"
+    );
     assert!(files.iter().any(|f| f == "history.csv"), "{files:?}");
     // a track table into the run's folder: the run's files go
     let o = dycurv(&["track", scn, "--out", o_s]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let files = listing(&out);
-    assert!(!files.iter().any(|f| f == "history.csv" || f == "summary.json"), "{files:?}");
+    assert!(
+        !files
+            .iter()
+            .any(|f| f == "history.csv" || f == "summary.json"),
+        "{files:?}"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -361,13 +490,20 @@ fn a_run_stopped_by_its_work_limit_reports_time_mode_and_stiffest_state() {
     run.options_mut().step_rate_grace = 50;
     let result = run.solve(None, None).unwrap();
     let data = run.finish(result).unwrap();
-    let e = data.result.error.as_ref().expect("stopped by the work limit");
+    let e = data
+        .result
+        .error
+        .as_ref()
+        .expect("stopped by the work limit");
     assert!(
         matches!(e.kind, dycurv_solvers::ErrorKind::StepRate { .. }),
         "{e}"
     );
     assert!(e.t > 0.0 && e.t < 2.0, "{e}");
-    assert!(!data.times.is_empty(), "the samples up to the stop are kept");
+    assert!(
+        !data.times.is_empty(),
+        "the samples up to the stop are kept"
+    );
     let s = data.stiffest.as_ref().expect("the stiffest state");
     assert!(data.state_names.contains(&s.state), "{}", s.state);
     assert!(s.magnitude > 0.0 && s.magnitude.is_finite());

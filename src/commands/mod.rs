@@ -374,7 +374,12 @@ pub struct CompareArgs {
     #[arg(long, value_enum)]
     pub units: Option<UnitsArg>,
     /// Relative tolerance of the reference solution (CVODE BDF, events located).
-    #[arg(long, default_value_t = 1e-9, value_name = "RTOL", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value_t = 1e-9,
+        value_name = "RTOL",
+        allow_negative_numbers = true
+    )]
     pub reference_rtol: f64,
     /// Change one value of the model or scenario, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`; every solver runs with it.
@@ -492,7 +497,12 @@ pub struct StabilityArgs {
     pub nonlinear: bool,
     /// Deceleration of the nonlinear critical-speed run; m/s^2 (`si`) or ft/s^2 (`us`)
     /// unless suffixed; default 0.5 m/s^2.
-    #[arg(long, value_name = "A", requires = "nonlinear", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "A",
+        requires = "nonlinear",
+        allow_hyphen_values = true
+    )]
     pub deceleration: Option<Measure>,
     /// Change one value of the vehicle definition, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`.

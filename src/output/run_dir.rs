@@ -124,15 +124,23 @@ impl RunDir {
             utc_string(self.started),
             std::process::id()
         );
-        if !self.files.is_empty() {
-            text.push_str("Files finished so far (each is whole):\n");
-            for f in &self.files {
-                text.push_str(FILE_LINE);
-                text.push_str(&f.name);
-                text.push('\n');
-            }
+        if self.files.is_empty() {
+            return self.write_marker(&text);
         }
-        self.write_marker(&text)
+        text.push_str("Files finished so far (each is whole):\n");
+        for f in &self.files {
+            text.push_str(FILE_LINE);
+            text.push_str(&f.name);
+            text.push('\n');
+        }
+        // each file itself is synced when written; the list is replaced atomically without a
+        // sync of its own (it is rewritten after every file: a batch of thousands of cases
+        // would pay one more sync per file for a list that only a power cut could lose)
+        let path = self.root.join(INCOMPLETE_MARKER);
+        let tmp = self.root.join(partial_name(INCOMPLETE_MARKER));
+        fs::write(&tmp, text.as_bytes()).map_err(|e| OutputError::io("write", &tmp, e))?;
+        fs::rename(&tmp, &path).map_err(|e| OutputError::io("rename", &tmp, e))?;
+        Ok(path)
     }
 
     /// The run folder.
@@ -629,7 +637,10 @@ mod tests {
         let mut dir = RunDir::create(&root, "dycurv next").unwrap();
         assert!(!root.join("history.csv").exists());
         assert!(!root.join("summary.json").exists());
-        assert!(root.join("notes.txt").is_file(), "a file no run listed stays");
+        assert!(
+            root.join("notes.txt").is_file(),
+            "a file no run listed stays"
+        );
         dir.write_bytes("track.csv", "t", b"s\n").unwrap();
         dir.finish().unwrap();
         fs::remove_dir_all(&root).unwrap();
@@ -655,7 +666,10 @@ mod tests {
         assert!(!root.join("cases").join("a").exists());
         assert!(!root.join("cases").join("b").exists());
         assert!(root.join("cases").join("mine").join("x.txt").is_file());
-        assert!(root.join("empty").is_dir(), "an empty folder no run made stays");
+        assert!(
+            root.join("empty").is_dir(),
+            "an empty folder no run made stays"
+        );
         dir.finish().unwrap();
         fs::remove_dir_all(&root).unwrap();
     }

@@ -118,7 +118,11 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
         .map(|s| scenario::load(s))
         .collect::<Result<_, _>>()?;
     // the case count, from the list lengths before any combination is formed
-    let n_cases = args.vary.iter().map(|v| v.values.len() as f64).product::<f64>()
+    let n_cases = args
+        .vary
+        .iter()
+        .map(|v| v.values.len() as f64)
+        .product::<f64>()
         * args.models.len() as f64
         * scenarios.len() as f64;
     crate::limits::check(

@@ -331,7 +331,10 @@ pub fn build_vehicle(
     locate_friction_kinks: bool,
 ) -> Result<BuiltVehicle, CliError> {
     let def = overrides::load_vehicle(vehicle_path, &scn.overrides)?;
-    for w in vehicle_warnings(&def, vehicle_path).iter().chain(&scn.warnings) {
+    for w in vehicle_warnings(&def, vehicle_path)
+        .iter()
+        .chain(&scn.warnings)
+    {
         warn_once(w);
     }
     let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
@@ -424,8 +427,7 @@ pub fn prepare(
         max_steps: 20_000_000,
         // the variable-step solvers stop with a report when their work per simulated second
         // explodes (RK4's fixed steps are estimated before the run, see `limits`)
-        max_steps_per_second: (solver != SolverChoice::Rk4)
-            .then(crate::limits::steps_per_second),
+        max_steps_per_second: (solver != SolverChoice::Rk4).then(crate::limits::steps_per_second),
         step_rate_grace: crate::limits::STEP_RATE_GRACE,
         chatter_window: 0.01,
         chatter_max_events: 12,

@@ -413,10 +413,7 @@ fn plausibility(
         crate::limits::MAX_SAMPLES,
         samples,
         &origin("output_interval"),
-        &format!(
-            "{} s sampled every {} s",
-            def.duration, def.output_interval
-        ),
+        &format!("{} s sampled every {} s", def.duration, def.output_interval),
     )?;
     let end = lead_start + speed * def.duration;
     if !(lead_start.abs() <= MAX_ARC_LENGTH && end.abs() <= MAX_ARC_LENGTH) {

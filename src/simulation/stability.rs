@@ -605,7 +605,12 @@ fn nonlinear_arguments(
                 m/s^2",
                 lo, hi
             );
-            crate::limits::check(crate::limits::MAX_DURATION, duration, "--deceleration", &how)?;
+            crate::limits::check(
+                crate::limits::MAX_DURATION,
+                duration,
+                "--deceleration",
+                &how,
+            )?;
             crate::limits::check(
                 crate::limits::MAX_SAMPLES,
                 duration / NONLINEAR_OUTPUT_INTERVAL,

@@ -651,11 +651,14 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
                         }
                         let v = c.sqrt();
                         let typed = &args.cant_deficiency[k - args.speed.len()];
-                        super::check_speed(v, &format!(
-                            "--cant-deficiency {typed} (on radius {r:.1} m, superelevation \
+                        super::check_speed(
+                            v,
+                            &format!(
+                                "--cant-deficiency {typed} (on radius {r:.1} m, superelevation \
                             {:.3} deg, the speed {v:e} m/s)",
-                            e.to_degrees()
-                        ))?;
+                                e.to_degrees()
+                            ),
+                        )?;
                         v
                     }
                 };

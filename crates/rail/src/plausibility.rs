@@ -103,7 +103,10 @@ pub const BANDS: &[(&str, Band)] = &[
     ("truck.primary.cy", band(0.0, 1.0e7, "N s/m")),
     ("truck.primary.half_spacing", band(0.3, 1.5, "m")),
     ("truck.interaxle.bending", band(0.0, 1.0e9, "N m/rad")),
-    ("truck.interaxle.bending_damping", band(0.0, 1.0e8, "N m s/rad")),
+    (
+        "truck.interaxle.bending_damping",
+        band(0.0, 1.0e8, "N m s/rad"),
+    ),
     ("truck.interaxle.shear", band(0.0, 1.0e9, "N/m")),
     ("truck.interaxle.shear_damping", band(0.0, 1.0e7, "N s/m")),
     ("truck.secondary.ky", band(0.0, 1.0e8, "N/m")),
@@ -112,8 +115,14 @@ pub const BANDS: &[(&str, Band)] = &[
     ("truck.secondary.cz", band(0.0, 1.0e7, "N s/m")),
     ("truck.secondary.half_spacing", band(0.3, 1.8, "m")),
     ("truck.secondary.yaw.breakaway", band(100.0, 1.0e6, "N m")),
-    ("truck.secondary.yaw.band_slope", band(1.0e4, 1.0e10, "N m s/rad")),
-    ("truck.secondary.yaw.stiffness", band(1.0e3, 1.0e10, "N m/rad")),
+    (
+        "truck.secondary.yaw.band_slope",
+        band(1.0e4, 1.0e10, "N m s/rad"),
+    ),
+    (
+        "truck.secondary.yaw.stiffness",
+        band(1.0e3, 1.0e10, "N m/rad"),
+    ),
     ("truck.secondary.yaw.damping", band(0.0, 1.0e8, "N m s/rad")),
     ("carbody.weight", band(2.0e4, 2.0e6, "N")),
     ("carbody.roll_inertia", band(1.0e3, 1.0e8, "kg m^2")),
@@ -200,9 +209,21 @@ pub fn check(def: &VehicleDef) -> Vec<Finding> {
         ("wheelset.spin_inertia".into(), w.spin_inertia, Q::Inertia),
         ("wheelset.yaw_inertia".into(), w.yaw_inertia, Q::Inertia),
         ("wheelset.drive_torque".into(), w.drive_torque, Q::Moment),
-        ("wheelset.contact.nominal_load".into(), c.nominal_load, Q::Force),
-        ("wheelset.contact.mu_tread".into(), c.mu_tread, Q::Dimensionless),
-        ("wheelset.contact.mu_flange".into(), c.mu_flange, Q::Dimensionless),
+        (
+            "wheelset.contact.nominal_load".into(),
+            c.nominal_load,
+            Q::Force,
+        ),
+        (
+            "wheelset.contact.mu_tread".into(),
+            c.mu_tread,
+            Q::Dimensionless,
+        ),
+        (
+            "wheelset.contact.mu_flange".into(),
+            c.mu_flange,
+            Q::Dimensionless,
+        ),
         ("rails.stiffness".into(), def.rails.stiffness, Q::Stiffness),
         ("rails.damping".into(), def.rails.damping, Q::Damping),
         ("truck.weight".into(), t.weight, Q::Force),
@@ -210,25 +231,49 @@ pub fn check(def: &VehicleDef) -> Vec<Finding> {
         ("truck.yaw_inertia".into(), t.yaw_inertia, Q::Inertia),
         ("truck.half_wheelbase".into(), t.half_wheelbase, Q::Length),
         ("truck.primary_height".into(), t.primary_height, Q::Length),
-        ("truck.secondary_height".into(), t.secondary_height, Q::Length),
+        (
+            "truck.secondary_height".into(),
+            t.secondary_height,
+            Q::Length,
+        ),
         ("truck.primary.kx".into(), t.primary.kx, Q::Stiffness),
         ("truck.primary.cx".into(), t.primary.cx, Q::Damping),
         ("truck.primary.ky".into(), t.primary.ky, Q::Stiffness),
         ("truck.primary.cy".into(), t.primary.cy, Q::Damping),
-        ("truck.primary.half_spacing".into(), t.primary.half_spacing, Q::Length),
-        ("truck.interaxle.bending".into(), t.interaxle.bending, Q::RotationalStiffness),
+        (
+            "truck.primary.half_spacing".into(),
+            t.primary.half_spacing,
+            Q::Length,
+        ),
+        (
+            "truck.interaxle.bending".into(),
+            t.interaxle.bending,
+            Q::RotationalStiffness,
+        ),
         (
             "truck.interaxle.bending_damping".into(),
             t.interaxle.bending_damping,
             Q::RotationalDamping,
         ),
-        ("truck.interaxle.shear".into(), t.interaxle.shear, Q::Stiffness),
-        ("truck.interaxle.shear_damping".into(), t.interaxle.shear_damping, Q::Damping),
+        (
+            "truck.interaxle.shear".into(),
+            t.interaxle.shear,
+            Q::Stiffness,
+        ),
+        (
+            "truck.interaxle.shear_damping".into(),
+            t.interaxle.shear_damping,
+            Q::Damping,
+        ),
         ("truck.secondary.ky".into(), t.secondary.ky, Q::Stiffness),
         ("truck.secondary.cy".into(), t.secondary.cy, Q::Damping),
         ("truck.secondary.kz".into(), t.secondary.kz, Q::Stiffness),
         ("truck.secondary.cz".into(), t.secondary.cz, Q::Damping),
-        ("truck.secondary.half_spacing".into(), t.secondary.half_spacing, Q::Length),
+        (
+            "truck.secondary.half_spacing".into(),
+            t.secondary.half_spacing,
+            Q::Length,
+        ),
         ("carbody.weight".into(), cb.weight, Q::Force),
         ("carbody.roll_inertia".into(), cb.roll_inertia, Q::Inertia),
         ("carbody.yaw_inertia".into(), cb.yaw_inertia, Q::Inertia),
@@ -309,10 +354,7 @@ pub fn check(def: &VehicleDef) -> Vec<Finding> {
         })
         .collect();
     for (patch, k) in [("tread", &c.tread), ("flange", &c.flange)] {
-        for (name, v, what) in [
-            ("f11", k.f11, "lateral"),
-            ("f33", k.f33, "longitudinal"),
-        ] {
+        for (name, v, what) in [("f11", k.f11, "lateral"), ("f33", k.f33, "longitudinal")] {
             if v == 0.0 {
                 out.push(Finding {
                     field: format!("wheelset.contact.{patch}.{name}"),
@@ -384,18 +426,44 @@ mod tests {
         assert_eq!(check_value("truck.half_wheelbase", 1.14), None);
         let w = check_value("truck.half_wheelbase", 0.3).unwrap();
         assert_eq!(w.severity, Severity::Warning);
-        assert!(w.message.contains("below") && w.message.contains("5e-1 to 2e0 m"), "{w}");
+        assert!(
+            w.message.contains("below") && w.message.contains("5e-1 to 2e0 m"),
+            "{w}"
+        );
         let r = check_value("truck.half_wheelbase", 1e-30).unwrap();
         assert_eq!(r.severity, Severity::Refusal);
-        assert_eq!(check_value("truck.half_wheelbase", 3000.0).unwrap().severity, Severity::Warning);
-        assert_eq!(check_value("truck.half_wheelbase", 2001.0).unwrap().severity, Severity::Refusal);
+        assert_eq!(
+            check_value("truck.half_wheelbase", 3000.0)
+                .unwrap()
+                .severity,
+            Severity::Warning
+        );
+        assert_eq!(
+            check_value("truck.half_wheelbase", 2001.0)
+                .unwrap()
+                .severity,
+            Severity::Refusal
+        );
         // friction: above 1 a warning, beyond 1000 a refusal; zero is fine
         assert_eq!(check_value("wheelset.contact.mu_flange", 0.0), None);
-        assert_eq!(check_value("wheelset.contact.mu_flange", 5.0).unwrap().severity, Severity::Warning);
-        assert_eq!(check_value("wheelset.contact.mu_flange", 1e308).unwrap().severity, Severity::Refusal);
+        assert_eq!(
+            check_value("wheelset.contact.mu_flange", 5.0)
+                .unwrap()
+                .severity,
+            Severity::Warning
+        );
+        assert_eq!(
+            check_value("wheelset.contact.mu_flange", 1e308)
+                .unwrap()
+                .severity,
+            Severity::Refusal
+        );
         // a list entry by its list's name, and a magnitude for a signed value
         assert_eq!(check_value("trucks[1].station", -7.2), None);
-        assert_eq!(check_value("trucks[1].station", -7.2e5).unwrap().severity, Severity::Refusal);
+        assert_eq!(
+            check_value("trucks[1].station", -7.2e5).unwrap().severity,
+            Severity::Refusal
+        );
         assert_eq!(check_value("no.such.field", 1e300), None);
     }
 

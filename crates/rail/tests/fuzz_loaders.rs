@@ -63,10 +63,7 @@ fn seeds(rel: &str, suffix: &str) -> Vec<(String, String)> {
 fn absolute_paths(text: &str) -> String {
     let profiles = std::fs::canonicalize(root().join("profiles")).unwrap();
     text.replace("\"../profiles/", &format!("\"{}/", profiles.display()))
-        .replace(
-            "wheel: \"",
-            &format!("wheel: \"{}/", profiles.display()),
-        )
+        .replace("wheel: \"", &format!("wheel: \"{}/", profiles.display()))
         .replace("rail: \"", &format!("rail: \"{}/", profiles.display()))
 }
 
@@ -146,8 +143,7 @@ fn geometry_specs() {
     let coarse: Vec<(String, String)> = corpus
         .iter()
         .map(|(n, t)| {
-            let mut f: dycurv_rail::contact_geometry::GeometrySpecFile =
-                ron::from_str(t).unwrap();
+            let mut f: dycurv_rail::contact_geometry::GeometrySpecFile = ron::from_str(t).unwrap();
             f.shift.step = f.shift.max / 10.0;
             (
                 format!("coarse-{n}"),
@@ -194,7 +190,10 @@ fn geometry_spec_ranges_and_steps_are_refused_not_overflowed() {
         let t = format!("{}{range}{}", &text[..shift], &text[end..]);
         let p = scratch_file(&format!("range{k}.geometry.ron"), t.as_bytes());
         let e = GeometrySpec::load(&p).expect_err(range).to_string();
-        assert!(e.contains("field `shift`") && e.contains("rows"), "{range}: {e}");
+        assert!(
+            e.contains("field `shift`") && e.contains("rows"),
+            "{range}: {e}"
+        );
     }
 }
 

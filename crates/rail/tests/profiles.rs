@@ -204,6 +204,20 @@ fn bad_profiles_give_named_errors() {
         matches!(&e, ProfileError::Syntax { line: 10, field, .. } if field == "z"),
         "{e}"
     );
+    // A spike: the point at line 10 stands 60 mm above its neighbours 1 mm away (slopes of
+    // +60 and -60 on either side).
+    let e = err_of(&GOOD.replace("1 0.05", "1 60"));
+    assert!(matches!(e, ProfileError::Spike { line: 10, .. }), "{e}");
+    assert!(
+        e.to_string().contains("bad.profile:10") && e.to_string().contains("spike"),
+        "{e}"
+    );
+    // A point 20 m out (a unit mistake).
+    let e = err_of(&GOOD.replace("2 0.1", "20000 0.1"));
+    assert!(
+        matches!(&e, ProfileError::OutOfRange { line: 11, field, .. } if field == "y"),
+        "{e}"
+    );
     // Description missing.
     let e = err_of(&GOOD.replace("description: test\n", ""));
     assert!(

@@ -47,7 +47,10 @@ fn a_run_needing_more_steps_per_second_than_allowed_stops_with_a_report() {
     for solver in [Solver::CvodeBdf, Solver::CvodeAdams, Solver::Ida] {
         let mut m = Oscillator { w: 1e5 };
         let r = solver.simulate_ode(&mut m, 0.0, &[1.0, 0.0], &options(Some(1000.0)), None);
-        let e = r.error.as_ref().unwrap_or_else(|| panic!("{}: no failure", solver.name()));
+        let e = r
+            .error
+            .as_ref()
+            .unwrap_or_else(|| panic!("{}: no failure", solver.name()));
         match &e.kind {
             ErrorKind::StepRate {
                 steps,

@@ -39,8 +39,8 @@ pub fn numbers(text: &str) -> Vec<(usize, usize)> {
             }
             continue;
         }
-        let starts = c.is_ascii_digit()
-            || (c == b'-' && b.get(i + 1).is_some_and(|d| d.is_ascii_digit()));
+        let starts =
+            c.is_ascii_digit() || (c == b'-' && b.get(i + 1).is_some_and(|d| d.is_ascii_digit()));
         let after_word = i > 0 && (b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_');
         if starts && !after_word {
             let s = i;
@@ -93,7 +93,10 @@ fn number_mutation() -> impl Strategy<Value = Mutation> {
 fn byte_mutation() -> impl Strategy<Value = Mutation> {
     prop_oneof![
         (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Mutation::Byte(i, b)),
-        (any::<usize>(), proptest::sample::select(b"(),:[]\"0.-e\n\xff/".to_vec()))
+        (
+            any::<usize>(),
+            proptest::sample::select(b"(),:[]\"0.-e\n\xff/".to_vec())
+        )
             .prop_map(|(i, b)| Mutation::Insert(i, b)),
         any::<usize>().prop_map(Mutation::Delete),
         any::<usize>().prop_map(Mutation::DropLine),
@@ -103,8 +106,14 @@ fn byte_mutation() -> impl Strategy<Value = Mutation> {
 }
 
 fn line_bounds(b: &[u8], i: usize) -> (usize, usize) {
-    let s = b[..i].iter().rposition(|&c| c == b'\n').map_or(0, |p| p + 1);
-    let e = b[i..].iter().position(|&c| c == b'\n').map_or(b.len(), |p| i + p + 1);
+    let s = b[..i]
+        .iter()
+        .rposition(|&c| c == b'\n')
+        .map_or(0, |p| p + 1);
+    let e = b[i..]
+        .iter()
+        .position(|&c| c == b'\n')
+        .map_or(b.len(), |p| i + p + 1);
     (s, e)
 }
 
@@ -157,8 +166,14 @@ pub fn fuzz(name: &str, corpus: &[(String, String)], cases: u32, target: &dyn Fn
         target(file, text.as_bytes());
     }
     for (kind, strategy) in [
-        ("numbers", proptest::collection::vec(number_mutation(), 1..4).boxed()),
-        ("bytes", proptest::collection::vec(byte_mutation(), 1..4).boxed()),
+        (
+            "numbers",
+            proptest::collection::vec(number_mutation(), 1..4).boxed(),
+        ),
+        (
+            "bytes",
+            proptest::collection::vec(byte_mutation(), 1..4).boxed(),
+        ),
     ] {
         let config = Config {
             cases,
@@ -168,17 +183,13 @@ pub fn fuzz(name: &str, corpus: &[(String, String)], cases: u32, target: &dyn Fn
         };
         let rng = TestRng::deterministic_rng(RngAlgorithm::ChaCha);
         let mut runner = TestRunner::new_with_rng(config, rng);
-        let result = runner.run(
-            &(0..corpus.len(), strategy),
-            |(k, muts)| {
-                let (file, text) = &corpus[k];
-                target(file, &mutate(text, &muts));
-                Ok(())
-            },
-        );
+        let result = runner.run(&(0..corpus.len(), strategy), |(k, muts)| {
+            let (file, text) = &corpus[k];
+            target(file, &mutate(text, &muts));
+            Ok(())
+        });
         if let Err(e) = result {
             panic!("{name} ({kind}): {e}");
         }
     }
 }
-
