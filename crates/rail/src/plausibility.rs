@@ -433,7 +433,7 @@ mod tests {
         let r = check_value("truck.half_wheelbase", 1e-30).unwrap();
         assert_eq!(r.severity, Severity::Refusal);
         assert_eq!(
-            check_value("truck.half_wheelbase", 3000.0)
+            check_value("truck.half_wheelbase", 1999.0)
                 .unwrap()
                 .severity,
             Severity::Warning

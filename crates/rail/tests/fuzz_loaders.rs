@@ -182,7 +182,7 @@ fn geometry_spec_ranges_and_steps_are_refused_not_overflowed() {
     for (k, range) in [
         "shift: (max: 1e23, step: 0.01)",
         "shift: (max: 1.0, step: 1e-30)",
-        "shift: (max: 1e308, min: -1e308, step: 1e-300)",
+        "shift: (max: 1e308, min: Some(-1e308), step: 1e-300)",
     ]
     .iter()
     .enumerate()
@@ -269,7 +269,8 @@ fn contact_functions() {
             .and_then(|f| f.to_tables(&p))
             .unwrap_or_else(|e| panic!("{file}: {e}"));
     }
-    fuzz("contact functions", &corpus, 200, &target);
+    // the seed is a 120 KB table: each input costs milliseconds, so fewer of them
+    fuzz("contact functions", &corpus, 40, &target);
 }
 
 #[test]
