@@ -212,7 +212,7 @@ fn steady_sweep_keeps_a_row_for_every_case_failed_or_not() {
             "--degree",
             "5",
             "--speed",
-            "30,1e6",
+            "30,1e5", // 1e5 mph: a warning (above any rail vehicle), and no equilibrium
             "--superelevation",
             "6.2",
         ],
@@ -238,7 +238,7 @@ fn steady_sweep_keeps_a_row_for_every_case_failed_or_not() {
     ];
     // 5 degrees of curve (100 ft chord): R = 50 ft / sin 2.5 deg
     let r_ft = 50.0 / 2.5_f64.to_radians().sin();
-    for (row, v_mph) in rows.iter().zip([30.0, 1e6]) {
+    for (row, v_mph) in rows.iter().zip([30.0, 1e5]) {
         let num = |name: &str| row[col(name)].parse::<f64>().unwrap();
         assert!((num("radius") - r_ft).abs() < 1e-6 * r_ft, "{row:?}");
         assert!((num("degree_of_curve") - 5.0).abs() < 1e-9, "{row:?}");
@@ -296,7 +296,7 @@ fn steady_sweep_keeps_a_row_for_every_case_failed_or_not() {
     // a single failing case: its row, not a header-only table
     let (code, out, err, dir) = steady(
         "sweep-one-failed",
-        &["--degree", "5", "--speed", "1e6", "--superelevation", "6.2"],
+        &["--degree", "5", "--speed", "1e5", "--superelevation", "6.2"],
     );
     assert_eq!(code, Some(3), "{err}");
     let (header, rows) = steady_csv(&dir);

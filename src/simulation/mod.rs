@@ -458,7 +458,7 @@ pub fn prepare(
 /// error naming `what` (the option as typed); beyond it a warning on stderr.
 pub fn check_speed(v: f64, what: &str) -> Result<(), CliError> {
     let hi = scenario::PLAUSIBLE_SPEED;
-    if !(v.is_finite() && v <= hi * 1000.0) {
+    if !v.is_finite() || v > hi * 1000.0 {
         return Err(CliError::Usage(format!(
             "{what}: the speed is more than 1000 times any rail vehicle's (up to {hi} m/s)"
         )));

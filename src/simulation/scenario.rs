@@ -416,7 +416,7 @@ fn plausibility(
         &format!("{} s sampled every {} s", def.duration, def.output_interval),
     )?;
     let end = lead_start + speed * def.duration;
-    if !(lead_start.abs() <= MAX_ARC_LENGTH && end.abs() <= MAX_ARC_LENGTH) {
+    if lead_start.abs().max(end.abs()) > MAX_ARC_LENGTH || end.is_nan() {
         return Err(bad(
             "leading_wheelset_start",
             format!(

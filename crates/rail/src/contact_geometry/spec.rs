@@ -251,7 +251,7 @@ impl GeometrySpec {
         // the number of rows, estimated in floating point before any integer is formed: a
         // range of 1e23 or a step of 1e-30 must be refused here, not overflow a row index
         let rows_estimate = (smax - smin) / step + 1.0;
-        if !(rows_estimate <= MAX_ROWS as f64) {
+        if rows_estimate.is_nan() || rows_estimate > MAX_ROWS as f64 {
             return Err(bad(
                 "shift",
                 format!(
@@ -344,7 +344,7 @@ impl GeometrySpec {
         };
         for (w, p) in [(&wl, &wl_path), (&wr, &wr_path)] {
             let samples = (w.y_max() - w.y_min()) / nm.sample_step;
-            if !(samples <= MAX_PROFILE_SAMPLES as f64) {
+            if samples.is_nan() || samples > MAX_PROFILE_SAMPLES as f64 {
                 return Err(bad(
                     "numerics.sample_step",
                     format!(
