@@ -1695,5 +1695,11 @@ fn geometry_of_a_profile_pair_without_contact_is_bad_input() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
     assert!(text(&o.stderr).contains(spath.to_str().unwrap()));
+    // and the profile file with the line of the point (issue 24)
+    assert!(
+        text(&o.stderr).contains(&format!("{}:", wpath.display())),
+        "{}",
+        text(&o.stderr)
+    );
     assert!(!out.exists());
 }

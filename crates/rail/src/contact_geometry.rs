@@ -92,9 +92,12 @@ pub enum GeometryError {
         /// What is wrong.
         message: String,
     },
-    /// A profile named by the spec is invalid.
-    #[error("profile named by field `{field}`: {error}")]
+    /// A profile named by the spec is invalid (the profile's error names its file, line and
+    /// point).
+    #[error("{}: profile named by field `{field}`: {error}", spec.display())]
     Profile {
+        /// The spec file.
+        spec: PathBuf,
         /// Spec field naming the profile.
         field: String,
         /// The profile error.

@@ -322,6 +322,7 @@ impl GeometrySpec {
          -> Result<(Profile, PathBuf), GeometryError> {
             let p = resolve_relative(path, rel);
             let prof = Profile::load(&p).map_err(|e| GeometryError::Profile {
+                spec: path.to_path_buf(),
                 field: field.to_string(),
                 error: Box::new(e),
             })?;
