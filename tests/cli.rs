@@ -208,6 +208,9 @@ fn geometry_writes_table_summary_plots_and_manifest() {
         "geometry-angles.svg",
         "geometry-positions.png",
         "geometry-positions.svg",
+        "geometry-conicity.png",
+        "geometry-conicity.svg",
+        "conicity.csv",
         "manifest.json",
     ] {
         let len = std::fs::metadata(out.join(f))
@@ -272,7 +275,21 @@ fn geometry_writes_table_summary_plots_and_manifest() {
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["status"], "complete");
-    assert_eq!(manifest["files"].as_array().unwrap().len(), 8);
+    assert_eq!(manifest["files"].as_array().unwrap().len(), 11);
+    // The conicity function stops short of the flange clearance, from 0.5 mm in 0.5 mm steps,
+    // and at the spec's amplitude (3 mm) it is the single conicity of the summary.
+    let cf = &json["conicity_function"];
+    assert_eq!(cf["limit_set_by"], "flange clearance");
+    assert!((cf["limit"].as_f64().unwrap() - fl.min(fr)).abs() < 1e-9);
+    let pts = cf["points"].as_array().unwrap();
+    let amps: Vec<f64> = pts.iter().map(|p| p["amplitude"].as_f64().unwrap()).collect();
+    assert!((amps[0] - 0.5).abs() < 1e-12, "{amps:?}");
+    assert!(*amps.last().unwrap() < fl.min(fr) && amps.last().unwrap() + 0.5 >= fl.min(fr));
+    let at3 = pts
+        .iter()
+        .find(|p| (p["amplitude"].as_f64().unwrap() - 3.0).abs() < 1e-9)
+        .unwrap();
+    assert!((at3["tan_gamma_e"].as_f64().unwrap() - cone).abs() < 1e-12);
     if std::env::var_os("DYCURV_KEEP_TEST_PLOTS").is_none() {
         std::fs::remove_dir_all(&work).unwrap();
     }
@@ -337,6 +354,35 @@ fn geometry_of_a_cone_has_its_taper_as_conicity() {
     // 3 mm amplitude written in inches.
     let amp = json["conicity"]["amplitude"]["value"].as_f64().unwrap();
     assert!((amp - 3.0 / 25.4).abs() < 1e-9, "{amp}");
+    // A cone has the same conicity at every amplitude, and so has delta r / (2 y): the
+    // first-order result above holds at every amplitude up to the end of the shift range
+    // (10 mm; no flange), its nonlinear terms being of order (y / a)^2 ~ 2e-4. The csv is in
+    // the chosen unit system: amplitudes from 0.5 mm = 0.019685 in.
+    let mut rdr = csv::Reader::from_path(out.join("conicity.csv")).unwrap();
+    assert_eq!(
+        rdr.headers().unwrap().iter().collect::<Vec<_>>(),
+        ["amplitude", "tan_gamma_e", "intercept", "delta_r_over_2y"]
+    );
+    let rows: Vec<Vec<f64>> = rdr
+        .records()
+        .map(|r| r.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 19, "0.5 to 9.5 mm");
+    assert!((rows[0][0] - 0.5 / 25.4).abs() < 1e-9, "{}", rows[0][0]);
+    for r in &rows {
+        for (what, v) in [("tan gamma_e", r[1]), ("delta r / 2y", r[3])] {
+            assert!(
+                (v - expected).abs() < 0.003 * expected,
+                "{what} {v} at {} in, expected {expected}",
+                r[0]
+            );
+        }
+    }
+    let spread = rows.iter().map(|r| r[1]).fold(f64::NEG_INFINITY, f64::max)
+        - rows.iter().map(|r| r[1]).fold(f64::INFINITY, f64::min);
+    assert!(spread < 1e-3 * expected, "conicity varies by {spread}");
+    assert_eq!(json["conicity_function"]["limit_set_by"], "shift range of the spec (single-point pair)");
+    assert!(out.join("geometry-conicity.svg").exists());
     std::fs::remove_dir_all(&work).unwrap();
 }
 

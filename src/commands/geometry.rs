@@ -12,12 +12,17 @@
 //! - `geometry-angles.{png,svg}`: contact angles and wheelset roll;
 //! - `geometry-positions.{png,svg}`: wheelset centre height and contact positions on the
 //!   wheels and the rails;
+//! - `conicity.csv` and `geometry-conicity.{png,svg}`: the equivalent conicity against the
+//!   amplitude of a sinusoidal lateral motion (EN 15302 regression, from 0.5 mm up to the
+//!   flange) and `Δr / (2y)` at the same shifts (also listed in `geometry.json`,
+//!   `conicity_function`);
 //! - `manifest.json`.
 //!
 //! The flange clearances are marked on every plot.
 
 use dycurv_rail::contact_geometry::{
-    compute, GeometryError, GeometryRow, GeometrySpec, GeometryTable,
+    compute, conicity_function, AmplitudeLimit, ConicityFunction, GeometryError, GeometryRow,
+    GeometrySpec, GeometryTable,
 };
 use dycurv_rail::profile::LengthUnit;
 
@@ -29,6 +34,7 @@ use crate::output::{Figure, OutputError, Panel, RunDir, Summary};
 pub fn main(args: &GeometryArgs) -> Result<(), CliError> {
     let spec = GeometrySpec::load(&args.spec).map_err(geometry_error)?;
     let table = compute(&spec).map_err(geometry_error)?;
+    let conicity = conicity_function(&spec, &table).map_err(geometry_error)?;
     let unit = match args.units {
         Some(UnitsArg::Si) => LengthUnit::Mm,
         Some(UnitsArg::Us) => LengthUnit::In,
@@ -38,7 +44,7 @@ pub fn main(args: &GeometryArgs) -> Result<(), CliError> {
     let mut dir = RunDir::create(&args.out, command_line())?;
     dir.set_metadata("spec", args.spec.display().to_string());
     dir.set_metadata("length_unit", unit.name());
-    let result = write_results(&mut dir, &table, unit);
+    let result = write_results(&mut dir, &table, &conicity, unit);
     super::finish_dir(dir, result)
 }
 
@@ -80,6 +86,7 @@ fn unit_system_name(unit: LengthUnit) -> &'static str {
 fn write_results(
     dir: &mut RunDir,
     table: &GeometryTable,
+    conicity: &ConicityFunction,
     unit: LengthUnit,
 ) -> Result<(), CliError> {
     dir.write_with(
@@ -91,7 +98,16 @@ fn write_results(
                 .map_err(|e| OutputError::Data(e.to_string()))
         },
     )?;
-    let summary = summary(table, unit)?;
+    dir.write_with(
+        "conicity.csv",
+        "equivalent conicity (EN 15302) and delta_r / (2 y) against the amplitude (lengths in the unit named in geometry.json)",
+        |p| {
+            conicity
+                .write_csv(p, unit)
+                .map_err(|e| OutputError::Data(e.to_string()))
+        },
+    )?;
+    let summary = summary(table, conicity, unit)?;
     dir.write_json(
         "geometry.json",
         "flange clearance, conicity and units of the contact geometry",
@@ -100,10 +116,21 @@ fn write_results(
     for (stem, description, figure) in figures(table, unit) {
         dir.write_figure(stem, description, &figure)?;
     }
+    if !conicity.points.is_empty() {
+        dir.write_figure(
+            "geometry-conicity",
+            "equivalent conicity and delta_r / (2 y) against amplitude",
+            &conicity_figure(table, conicity, unit),
+        )?;
+    }
     Ok(())
 }
 
-fn summary(t: &GeometryTable, unit: LengthUnit) -> Result<Summary, OutputError> {
+fn summary(
+    t: &GeometryTable,
+    conicity: &ConicityFunction,
+    unit: LengthUnit,
+) -> Result<Summary, OutputError> {
     let u = unit.name();
     let l = |v: f64| unit.from_si(v);
     let mut s = Summary::new(unit_system_name(unit));
@@ -133,6 +160,32 @@ fn summary(t: &GeometryTable, unit: LengthUnit) -> Result<Summary, OutputError> 
             "linear": c.linear,
             "intercept": { "value": l(c.intercept), "unit": u },
             "method": c.method,
+        }),
+    )?;
+    let points: Vec<serde_json::Value> = conicity
+        .points
+        .iter()
+        .map(|p| {
+            serde_json::json!({
+                "amplitude": l(p.amplitude),
+                "tan_gamma_e": p.equivalent,
+                "intercept": l(p.intercept),
+                "delta_r_over_2y": p.delta_r_ratio,
+            })
+        })
+        .collect();
+    s.set(
+        "conicity_function",
+        serde_json::json!({
+            "length_unit": u,
+            "limit": l(conicity.limit),
+            "limit_set_by": match conicity.limit_kind {
+                AmplitudeLimit::FlangeClearance => "flange clearance",
+                AmplitudeLimit::ShiftRange => "shift range of the spec (single-point pair)",
+            },
+            "method": conicity.method,
+            "delta_r_over_2y": "rolling-radius difference at the shift equal to the amplitude (towards the left rail) over twice that shift",
+            "points": points,
         }),
     )?;
     s.set(
@@ -312,4 +365,29 @@ fn figures(t: &GeometryTable, unit: LengthUnit) -> Vec<(&'static str, &'static s
             positions,
         ),
     ]
+}
+
+/// Equivalent conicity and `Δr / (2y)` against amplitude, with the spec's single conicity
+/// amplitude marked.
+fn conicity_figure(t: &GeometryTable, c: &ConicityFunction, unit: LengthUnit) -> Figure {
+    let u = unit.name();
+    let amp: Vec<f64> = c.points.iter().map(|p| unit.from_si(p.amplitude)).collect();
+    let eq: Vec<f64> = c.points.iter().map(|p| p.equivalent).collect();
+    let ratio: Vec<f64> = c.points.iter().map(|p| p.delta_r_ratio).collect();
+    let limit = match c.limit_kind {
+        AmplitudeLimit::FlangeClearance => "flange clearance",
+        AmplitudeLimit::ShiftRange => "end of the shift range",
+    };
+    Figure::new(format!("Equivalent conicity: {}", t.name))
+        .marker(unit.from_si(t.conicity.amplitude), "spec's conicity amplitude")
+        .marker(unit.from_si(c.limit), limit)
+        .panel(
+            Panel::new(
+                "Equivalent conicity (EN 15302 regression over a sinusoidal motion) and delta r / (2 y)",
+                format!("amplitude / lateral shift [{u}]"),
+                "conicity [1]",
+            )
+            .series_xy("tan gamma_e (amplitude)", &amp, &eq)
+            .series_xy("delta r / (2 y) (shift)", &amp, &ratio),
+        )
 }

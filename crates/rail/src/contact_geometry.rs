@@ -8,7 +8,8 @@
 //!   wheelset centre; a second contact point on the same wheel (a second local minimum of the
 //!   gap within a tolerance, separated from the first by a hump) and the shift at which the
 //!   contact jumps from tread to flange (the flange clearance, isolated by bisection); the
-//!   equivalent conicity (EN 15302 linear regression, see [`Conicity`]).
+//!   equivalent conicity (EN 15302 linear regression, see [`Conicity`]); [`conicity_function`]
+//!   gives it against the amplitude of the motion, with `Δr / (2y)`.
 //! - [`ContactTables`] is the fast look-up for the vehicle model, built from a table or from
 //!   user-supplied tabulated functions ([`ContactFunctions`], RON).
 //!
@@ -29,12 +30,14 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+pub mod conicity;
 pub mod interp;
 pub mod lookup;
 pub mod solver;
 pub mod spec;
 pub mod table;
 
+pub use conicity::{conicity_function, AmplitudeLimit, ConicityFunction, ConicityPoint};
 pub use lookup::{
     ContactFunctions, ContactTables, Interpolation, LookupError, PointFunction, PointGeometry,
     ScalarFunction, ValueSlope, WheelFunctions, WheelView,

@@ -146,14 +146,14 @@ pub struct GeometryTable {
     pub input_hash: String,
 }
 
-fn geom_err(spec: &GeometrySpec, e: impl std::fmt::Display) -> GeometryError {
+pub(super) fn geom_err(spec: &GeometrySpec, e: impl std::fmt::Display) -> GeometryError {
     GeometryError::Solve {
         path: spec.path.clone(),
         message: e.to_string(),
     }
 }
 
-fn build_pair(spec: &GeometrySpec, r_l: f64, r_r: f64) -> Result<Pair, GeometryError> {
+pub(super) fn build_pair(spec: &GeometrySpec, r_l: f64, r_r: f64) -> Result<Pair, GeometryError> {
     let n = spec.file.numerics;
     let mount =
         |side: Side, s: &super::spec::SideSpec, r: f64| -> Result<MountedSide, GeometryError> {
@@ -588,7 +588,7 @@ fn march_branch(
 }
 
 /// Number of sample points of the conicity regression.
-pub const CONICITY_SAMPLES: usize = 128;
+pub const CONICITY_SAMPLES: usize = super::conicity::CONICITY_SAMPLES;
 
 fn equivalent_conicity(
     pair: &Pair,
@@ -596,28 +596,9 @@ fn equivalent_conicity(
     phi_at: &dyn Fn(i64) -> f64,
 ) -> Result<Conicity, GeometryError> {
     let amp = spec.conicity_amplitude;
-    let n = CONICITY_SAMPLES;
-    let mut xs = Vec::with_capacity(n);
-    let mut ds = Vec::with_capacity(n);
-    for k in 0..n {
-        let th = 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / n as f64;
-        let y = amp * th.sin();
-        let s = pair
-            .solve(
-                y,
-                Region::ALL,
-                Region::ALL,
-                phi_at((y / spec.step).round() as i64),
-            )
-            .map_err(|e| geom_err(spec, e))?;
-        xs.push(y);
-        ds.push(s.left.contact.r - s.right.contact.r);
-    }
-    let xm = xs.iter().sum::<f64>() / n as f64;
-    let dm = ds.iter().sum::<f64>() / n as f64;
-    let sxx: f64 = xs.iter().map(|x| (x - xm) * (x - xm)).sum();
-    let sxd: f64 = xs.iter().zip(&ds).map(|(x, d)| (x - xm) * (d - dm)).sum();
-    let slope = sxd / sxx;
+    let (equivalent, intercept) = super::conicity::regression(pair, spec, amp, &|y| {
+        phi_at((y / spec.step).round() as i64)
+    })?;
     // Linear conicity: least-squares slope of Δr over 9 points in ±eps.
     let eps = (spec.step).min(amp / 20.0);
     let mut sxy = 0.0;
@@ -632,15 +613,10 @@ fn equivalent_conicity(
     }
     Ok(Conicity {
         amplitude: amp,
-        equivalent: slope / 2.0,
-        intercept: dm - slope * xm,
+        equivalent,
+        intercept,
         linear: sxy / sxx2 / 2.0,
-        method: format!(
-            "EN 15302 linear regression of the rolling-radius difference: least-squares line \
-             Δr = 2·tanγe·y + c fitted to Δr(y) of the rigid contact at {n} points \
-             y_k = ŷ·sin(θ_k), θ_k uniform over a period (the sinusoidal-motion weighting; for a \
-             symmetric pair identical to harmonic linearisation), ŷ = {amp} m"
-        ),
+        method: format!("{}, ŷ = {amp} m", super::conicity::method_text()),
     })
 }
 
