@@ -1380,13 +1380,14 @@ pub mod standard {
     pub struct Heumann {
         /// Slope of the tread at the tape line (1/20).
         pub tape_slope: f64,
-        /// Tread arc radius. **Calibrated** (conicity 0.20).
+        /// Tread arc radius (used when `tread_design` is `None`, and on the field side when
+        /// `field_angle` is below the tape slope).
         pub tread_radius: f64,
         /// Surface angle at which the tread arc ends towards the flange.
         pub tread_end: f64,
         /// Throat arcs towards the flange: `(radius, end angle)`; the last ends on the flange face.
         /// Default: R2.5 in to 0.45 rad, then the flange-root arc
-        /// [`HEUMANN_CALIBRATED_ROOT_RADIUS_IN`] (**calibrated**) to the flange face.
+        /// [`HEUMANN_CALIBRATED_ROOT_RADIUS_IN`] to the flange face.
         pub throat: Vec<(f64, f64)>,
         /// Flange face angle (rad from horizontal). Default 1.1 rad (63.0°), the steepest
         /// contact angle of the single-point migration.
@@ -1394,35 +1395,140 @@ pub mod standard {
         /// Flange height below the tape line. Default 1.1 in (28 mm, as the European
         /// worn-shape profiles, e.g. S1002): the wide conformal flange root needs the room.
         pub flange_height: f64,
-        /// Flange tip radius. **Calibrated** (centred contact on the tape line).
+        /// Flange tip radius (default from [`HEUMANN_FLANGE_BACK_IN`] by [`heumann_tip_radius`]).
         pub tip_radius: f64,
-        /// Field side: the tread arc ends at this surface angle (flat tread beyond).
+        /// Field side: the tread arc ends at this surface angle and the tread continues as a
+        /// cone of that slope (default atan(1/20): a 1:20 cone from the tape line, no hollow;
+        /// 0 gives the first reconstruction's flat field side).
         pub field_angle: f64,
         /// Lateral position of the field-side rim edge (m, from the tape line).
         pub field_edge: f64,
+        /// When set, the flange-side tread (tape slope to `tread_end`) is not the arc of
+        /// `tread_radius` but the curve designed for a constant rolling-radius rate on the
+        /// given rail ([`TreadDesign`]).
+        pub tread_design: Option<TreadDesign>,
     }
 
-    /// Tread arc radius (in) of the Heumann wheel calibrated for an equivalent conicity of 0.20
-    /// at 0.1 in amplitude on the worn rail (test `heumann_single_point_and_conicity`).
-    pub const HEUMANN_CALIBRATED_TREAD_RADIUS_IN: f64 = 13.525;
-    /// Flange tip radius (in) of the Heumann wheel calibrated so that the centred contact lies
-    /// on the tape line with back-to-back 53 3/8 in at standard gauge (it places the flange
-    /// back at −2.7863 in from the tape line).
-    pub const HEUMANN_CALIBRATED_TIP_RADIUS_IN: f64 = 0.352902;
-    /// Radius (in) of the Heumann wheel's flange-root arc (from 0.45 rad to the flange face)
-    /// **calibrated** so that on the worn rail the contact point migrates continuously from the
-    /// tread to the flange over net excursions up to 0.8 in, reaching a contact angle above
-    /// 1.0 rad there (test `heumann_single_point_and_conicity`). A tighter root (the former
-    /// R0.6 in, only 0.1 in above the rail's R0.5 in gauge corner) sweeps the contact from
-    /// 0.45 rad to the flange face within 0.035 in of excursion, which with the roll feedback
-    /// is a contact jump in all but name.
+    /// A wheel tread designed backwards from the rolling-radius difference it is to give on a
+    /// given rail (the way target-conicity profiles are drawn, e.g. O. Polach, "Wheel profile
+    /// design for target conicity and wide tread wear spreading", Wear 271 (2011) 195-202):
+    /// at every contact angle δ the wheel's transverse radius is chosen so that the flanging
+    /// wheel's rolling radius grows at the constant rate `rate` per unit of excursion. By the
+    /// small-amplitude relation of circular-arc profiles (Wickens; see `crates/rail/tests/
+    /// conicity.rs`) a wheel of radius `R_w` on a rail of radius `R_r` at angle δ gives
+    /// `dr/dy = κ(δ) R_w / (R_w − R_r)` with `κ(δ) = sinδ (l0 + R_r sinδ) / (l0 cosδ − r0 sinδ)`,
+    /// so `R_w = R_r q / (q − 1)`, `q = rate / κ(δ)` (defined while `κ < rate`). The curve is
+    /// integrated in δ (arc length `R_w dδ`).
+    #[derive(Debug, Clone)]
+    pub struct TreadDesign {
+        /// Rolling-radius rate `dr/dy` of the flanging wheel to hold (1).
+        pub rate: f64,
+        /// The rail's gauge side as `(radius, end angle)` bands from the crown (m, rad).
+        pub rail: Vec<(f64, f64)>,
+        /// Centred contact half-distance `l0` (m).
+        pub half_distance: f64,
+        /// Centred rolling radius `r0` (m).
+        pub rolling_radius: f64,
+    }
+
+    impl TreadDesign {
+        /// Rail radius at contact angle `d`.
+        fn rail_radius(&self, d: f64) -> f64 {
+            self.rail
+                .iter()
+                .find(|b| d < b.1)
+                .or(self.rail.last())
+                .map_or(f64::INFINITY, |b| b.0)
+        }
+
+        /// Wheel radius at contact angle `d` (m), or `None` where the rate cannot be held.
+        pub fn wheel_radius(&self, d: f64) -> Option<f64> {
+            let rr = self.rail_radius(d);
+            let (l0, r0) = (self.half_distance, self.rolling_radius);
+            let kappa = d.sin() * (l0 + rr * d.sin()) / (l0 * d.cos() - r0 * d.sin());
+            let q = self.rate / kappa;
+            (q > 1.0).then(|| rr * q / (q - 1.0))
+        }
+    }
+
+    /// The report's conicity of the Heumann wheel (Table 2.1).
+    pub const HEUMANN_CONICITY: f64 = 0.20;
+    /// Net excursion (in) to which the Heumann tread holds the report's conicity: the end of
+    /// the range the wheelsets of the report's cars use in a 10 degree curve (0.2 to 0.6 in).
+    pub const HEUMANN_TREAD_RANGE_IN: f64 = 0.6;
+    /// Contact angle (rad) at which the Heumann wheel's designed tread ends and its throat
+    /// begins: the angle the constant-rate tread reaches at [`HEUMANN_TREAD_RANGE_IN`]
+    /// (integrating `dy/dδ = (R_w − R_r) / (cosδ + φ' (R_w + r0 cosδ + l0 sinδ))`, the
+    /// circular-arc kinematics with the centred roll rate `φ' = 0.00174`, gives 0.2508 rad).
+    pub const HEUMANN_TREAD_END: f64 = 0.25;
+    /// Lateral position (in) of the Heumann wheel's flange back from the tape line. With
+    /// back-to-back 53 3/8 in at standard gauge on the worn rail this puts the centred
+    /// contact on the tape line (where the wheel's slope is 1:20, the rail point of that slope
+    /// is fixed by the rail and the gauge, so the distance does not depend on the tread's
+    /// shape); the flange tip radius follows from it ([`heumann_tip_radius`]).
+    pub const HEUMANN_FLANGE_BACK_IN: f64 = -2.786_273_319_6;
+    /// Radius (in) of the Heumann wheel's flange-root arc (from 0.45 rad to the flange face),
+    /// kept from the first reconstruction's flange rework (**calibrated** there for a
+    /// continuous tread-to-flange migration of the contact; see `profiles/README.md`).
     pub const HEUMANN_CALIBRATED_ROOT_RADIUS_IN: f64 = 1.27;
 
+    /// Tread arc radius (in) of the first Heumann reconstruction (2025, kept as
+    /// `profiles/heumann-2025.profile`), calibrated to an equivalent conicity of 0.20 at 0.1 in.
+    pub const HEUMANN_2025_TREAD_RADIUS_IN: f64 = 13.525;
+    /// Flange tip radius (in) of the first Heumann reconstruction.
+    pub const HEUMANN_2025_TIP_RADIUS_IN: f64 = 0.352902;
+
     impl Default for Heumann {
+        /// The shipped Heumann wheel: a 1:20 cone on the field side of the tape line; towards
+        /// the flange a tread designed ([`TreadDesign`]) on the worn rail for the conicity 0.20
+        /// (the flanging wheel's rolling radius growing at `2 λ` less the cone's rate) to
+        /// [`HEUMANN_TREAD_END`], then the first reconstruction's throat R2.5 in to 0.45 rad
+        /// and R1.27 in root to the 63° (1.1 rad) face; tip radius from the flange back.
         fn default() -> Self {
+            let t0 = (1.0f64 / 20.0).atan();
+            let rail = WornRail::default();
+            let mut bands = vec![(rail.crown_r, rail.gauge.crown_end)];
+            bands.extend(rail.gauge.arcs.iter().copied());
+            if let Some(last) = bands.last_mut() {
+                last.1 = f64::INFINITY;
+            }
+            let (l0, r0) = (29.474 * INCH, 14.0 * INCH);
+            let cone = t0.sin() * (l0 + rail.crown_r * t0.sin()) / (l0 * t0.cos() - r0 * t0.sin());
+            let design = TreadDesign {
+                rate: 2.0 * HEUMANN_CONICITY - cone,
+                rail: bands,
+                half_distance: l0,
+                rolling_radius: r0,
+            };
+            let mut p = Heumann {
+                tape_slope: 1.0 / 20.0,
+                tread_radius: design.wheel_radius(t0).unwrap_or(f64::INFINITY),
+                tread_end: HEUMANN_TREAD_END,
+                throat: vec![
+                    (2.5 * INCH, 0.45),
+                    (HEUMANN_CALIBRATED_ROOT_RADIUS_IN * INCH, 0.0),
+                ],
+                flange_angle: 1.1,
+                flange_height: 1.1 * INCH,
+                tip_radius: 0.0,
+                field_angle: t0,
+                field_edge: 3.0 * INCH,
+                tread_design: Some(design),
+            };
+            p.tip_radius = heumann_tip_radius(&p, HEUMANN_FLANGE_BACK_IN * INCH);
+            p
+        }
+    }
+
+    impl Heumann {
+        /// The first reconstruction (2025; `profiles/heumann-2025.profile`): tread arc R13.525 in
+        /// (calibrated to the conicity 0.20 at 0.1 in) through the tape line on both sides, to
+        /// 0.10 rad towards the flange and to its top (flat tread) on the field side; throat
+        /// R2.5 in to 0.45 rad; R1.27 in root to the 63° face; flange height 1.1 in.
+        pub fn v2025() -> Heumann {
             Heumann {
                 tape_slope: 1.0 / 20.0,
-                tread_radius: HEUMANN_CALIBRATED_TREAD_RADIUS_IN * INCH,
+                tread_radius: HEUMANN_2025_TREAD_RADIUS_IN * INCH,
                 tread_end: 0.10,
                 throat: vec![
                     (2.5 * INCH, 0.45),
@@ -1430,11 +1536,89 @@ pub mod standard {
                 ],
                 flange_angle: 1.1,
                 flange_height: 1.1 * INCH,
-                tip_radius: HEUMANN_CALIBRATED_TIP_RADIUS_IN * INCH,
+                tip_radius: HEUMANN_2025_TIP_RADIUS_IN * INCH,
                 field_angle: 0.0,
                 field_edge: 3.0 * INCH,
+                tread_design: None,
             }
         }
+    }
+
+    /// The flange side of a Heumann wheel from the tape point (excluded) towards −y: the
+    /// tread (arc or designed curve) to `tread_end`, then the throat arcs, the last one ending
+    /// at the flange angle. Points on arcs with centre below, parameter angle `π/2 + t`
+    /// (t = surface angle).
+    fn heumann_flange_side(p: &Heumann, ds: f64) -> Vec<P> {
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let t0 = p.tape_slope.atan();
+        let mut out: Vec<P> = Vec::new();
+        match &p.tread_design {
+            None => {
+                let rw = p.tread_radius;
+                let cw = (rw * t0.sin(), -rw * t0.cos());
+                arc(&mut out, cw, rw, half_pi + t0, half_pi + p.tread_end, ds);
+            }
+            Some(d) => {
+                // midpoint rule in the surface angle, a point about every `ds` of arc length
+                let n = 20_000usize;
+                let h = (p.tread_end - t0) / n as f64;
+                let (mut y, mut z, mut s_acc) = (0.0f64, 0.0f64, 0.0f64);
+                for k in 0..n {
+                    let t = t0 + (k as f64 + 0.5) * h;
+                    // past the angle where the rate cannot be held the tread would have to
+                    // turn convex: the spec's tread end must lie below it
+                    let rw = d.wheel_radius(t).unwrap_or(f64::INFINITY).min(1.0e3);
+                    y -= rw * t.cos() * h;
+                    z -= rw * t.sin() * h;
+                    s_acc += rw * h;
+                    if s_acc >= ds || k + 1 == n {
+                        out.push((y, z));
+                        s_acc = 0.0;
+                    }
+                }
+            }
+        }
+        let mut pt = out.last().copied().unwrap_or((0.0, 0.0));
+        let mut t = p.tread_end;
+        for (k, &(rk, ek)) in p.throat.iter().enumerate() {
+            let end = if k + 1 == p.throat.len() {
+                p.flange_angle
+            } else {
+                ek
+            };
+            let a = half_pi + t;
+            let c = (pt.0 - rk * a.cos(), pt.1 - rk * a.sin());
+            arc(&mut out, c, rk, half_pi + t, half_pi + end, ds);
+            pt = out.last().copied().unwrap_or(pt);
+            t = end;
+        }
+        out
+    }
+
+    /// End of the flange-side chain of a Heumann wheel (tread and throat arcs): the point
+    /// where the last arc meets the flange face (m).
+    fn heumann_face_start(p: &Heumann) -> P {
+        heumann_flange_side(p, SAMPLE_STEP)
+            .last()
+            .copied()
+            .unwrap_or((0.0, 0.0))
+    }
+
+    /// Flange back position (m) of a Heumann wheel with tip radius `rho`.
+    fn heumann_flange_back(p: &Heumann, rho: f64) -> f64 {
+        let pfc = heumann_face_start(p);
+        let (sa, ca) = p.flange_angle.sin_cos();
+        let lam = (pfc.1 + rho * ca + p.flange_height - rho) / sa;
+        let tface = (pfc.0 - lam * ca, pfc.1 - lam * sa);
+        tface.0 - rho * sa - rho
+    }
+
+    /// The flange tip radius (m) that puts the flange back of the Heumann wheel `p` at
+    /// `flange_back` (m from the tape line; the back position is linear in the radius).
+    pub fn heumann_tip_radius(p: &Heumann, flange_back: f64) -> f64 {
+        let y0 = heumann_flange_back(p, 0.0);
+        let y1 = heumann_flange_back(p, INCH);
+        (flange_back - y0) / (y1 - y0) * INCH
     }
 
     /// Builds the Heumann-type wheel: a chain of tangent arcs whose radius falls from the tread
@@ -1450,15 +1634,18 @@ pub mod standard {
         // Points on arcs with centre below, param angle a = pi/2 + t (t = surface angle).
         // Field side: from the tape point to the field angle, then flat to the rim edge.
         let mut field: Vec<P> = Vec::new();
-        arc(
-            &mut field,
-            cw,
-            rw,
-            half_pi + t0,
-            half_pi + p.field_angle,
-            ds,
-        );
-        let pf = *field.last().expect("field arc has points");
+        // (no arc when the field side is the cone tangent at the tape line itself)
+        if p.field_angle < t0 {
+            arc(
+                &mut field,
+                cw,
+                rw,
+                half_pi + t0,
+                half_pi + p.field_angle,
+                ds,
+            );
+        }
+        let pf = field.last().copied().unwrap_or((0.0, 0.0));
         let fslope = p.field_angle.tan();
         line(
             &mut field,
@@ -1466,25 +1653,8 @@ pub mod standard {
             (p.field_edge, pf.1 + fslope * (p.field_edge - pf.0)),
             ds,
         );
-        // Flange side: tread arc from t0 to tread_end, then throat arcs, built towards -y.
-        let mut flange: Vec<P> = Vec::new();
-        arc(&mut flange, cw, rw, half_pi + t0, half_pi + p.tread_end, ds);
-        let mut c = cw;
-        let mut r = rw;
-        let mut t = p.tread_end;
-        for (k, &(rk, ek)) in p.throat.iter().enumerate() {
-            let end = if k + 1 == p.throat.len() {
-                p.flange_angle
-            } else {
-                ek
-            };
-            let a = half_pi + t;
-            let pt = (c.0 + r * a.cos(), c.1 + r * a.sin());
-            c = (pt.0 - rk * a.cos(), pt.1 - rk * a.sin());
-            r = rk;
-            arc(&mut flange, c, r, half_pi + t, half_pi + end, ds);
-            t = end;
-        }
+        // Flange side: tread to tread_end, then throat arcs, built towards -y.
+        let mut flange = heumann_flange_side(p, ds);
         // Flange face from the throat end, down-left at the flange angle, to the tip tangent.
         let pfc = *flange.last().expect("throat has points");
         let (sa, ca) = p.flange_angle.sin_cos();
@@ -1506,18 +1676,37 @@ pub mod standard {
             .iter()
             .map(|(rk, ek)| format!("R{:.3} in to {:.3} rad", rk / INCH, ek))
             .collect();
+        let tread_desc = match &p.tread_design {
+            None => format!(
+                "Tread arc R{:.3} in through the tape line with slope 1:{:.0} there, to {:.3} rad",
+                rw / INCH,
+                1.0 / p.tape_slope,
+                p.tread_end
+            ),
+            Some(d) => format!(
+                "Tread from the tape line (slope 1:{:.0}) to {:.3} rad designed on the worn rail \
+                 for a constant rate dr/dy = {:.4} of the flanging wheel's rolling radius \
+                 (transverse radius {:.3} in at the tape line, {:.3} in where the rail's crown \
+                 ends at {:.2} rad, {:.3} in at the tread's end)",
+                1.0 / p.tape_slope,
+                p.tread_end,
+                d.rate,
+                d.wheel_radius(p.tape_slope.atan()).unwrap_or(f64::INFINITY) / INCH,
+                d.wheel_radius(d.rail[0].1 + 1e-9).unwrap_or(f64::INFINITY) / INCH,
+                d.rail[0].1,
+                d.wheel_radius(p.tread_end).unwrap_or(f64::INFINITY) / INCH
+            ),
+        };
         let desc1 = format!(
             "Heumann-type wheel (single-point contact at all excursions), constructed by dycurv \
-             following Heumann's worn-shape design principle (the report's tables are lost): a \
-             chain of tangent arcs whose radius falls from the tread to the flange, each larger \
-             than the worn rail's radius at the same contact angle. Tread arc R{:.3} in through \
-             the tape line with slope 1:{:.0} there, to {:.3} rad; throat {} (last one ends on \
-             the flange face); flange face {:.1} deg; flange height {:.3} in; tip radius {:.4} \
-             in tangent to a vertical flange back at {:.4} in; field side flat beyond the \
-             surface angle {:.3} rad to the rim edge at {:.3} in.",
-            rw / INCH,
-            1.0 / p.tape_slope,
-            p.tread_end,
+             following Heumann's worn-shape design principle (the report's tables are lost): \
+             each part of the wheel larger in radius than the worn rail at the same contact \
+             angle, so that the contact point moves continuously from tread to flange. {}; \
+             throat {} (last one ends on the flange face); flange face {:.1} deg; flange height \
+             {:.3} in; tip radius {:.4} in tangent to a vertical flange back at {:.4} in; field \
+             side: tread arc to the surface angle {:.4} rad, then a straight line of that slope \
+             to the rim edge at {:.3} in.",
+            tread_desc,
             throat_desc.join(", "),
             p.flange_angle.to_degrees(),
             hf / INCH,
@@ -1527,16 +1716,37 @@ pub mod standard {
             p.field_edge / INCH
         );
         let root = p.throat.last().map_or(0.0, |a| a.0);
-        let desc2 = format!(
-            "Calibrated: tread radius {:.3} in (equivalent conicity 0.20 at 0.1 in amplitude on \
-             the worn rail), flange-root radius {:.3} in (continuous tread-to-flange migration \
-             of the contact to 0.8 in net excursion, contact angle above 1.0 rad there) and tip \
-             radius {:.4} in (moves the flange back so that with back-to-back 53.375 in at gauge \
-             56.5 in the centred contact lies on the tape line).",
-            rw / INCH,
-            root / INCH,
-            rho / INCH
-        );
+        let desc2 = if p.tread_design.is_some() {
+            format!(
+                "Derived from the report's statements, not calibrated to results: the rate \
+                 2 x 0.20 less the 1:20 cone's (field side, inner wheel) holds the report's \
+                 conicity 0.20 as Delta r / (2 y) up to about {:.1} in of excursion (the range \
+                 the wheelsets use in a 10 degree curve), by the small-amplitude relation of \
+                 circular-arc profiles at each contact angle; throat and flange-root radii \
+                 {} in kept from the first reconstruction (continuous migration to the face); \
+                 tip radius {:.4} in from the flange back position that puts the centred contact \
+                 on the tape line (back-to-back 53.375 in, gauge 56.5 in); centred rolling radius \
+                 14.0 in set by the geometry spec.",
+                HEUMANN_TREAD_RANGE_IN,
+                p.throat
+                    .iter()
+                    .map(|t| format!("{:.3}", t.0 / INCH))
+                    .collect::<Vec<_>>()
+                    .join(" / "),
+                rho / INCH
+            )
+        } else {
+            format!(
+                "Calibrated: tread radius {:.3} in (equivalent conicity 0.20 at 0.1 in amplitude \
+                 on the worn rail), flange-root radius {:.3} in (continuous tread-to-flange \
+                 migration of the contact to 0.8 in net excursion, contact angle above 1.0 rad \
+                 there) and tip radius {:.4} in (moves the flange back so that with back-to-back \
+                 53.375 in at gauge 56.5 in the centred contact lies on the tape line).",
+                rw / INCH,
+                root / INCH,
+                rho / INCH
+            )
+        };
         Ok(Profile::from_points(
             ProfileKind::Wheel,
             "Heumann",

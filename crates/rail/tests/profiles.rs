@@ -27,6 +27,12 @@ fn shipped() -> Vec<(&'static str, Profile, LengthUnit, usize)> {
             10,
         ),
         (
+            "heumann-2025.profile",
+            standard::heumann(&standard::Heumann::v2025()).unwrap(),
+            LengthUnit::In,
+            10,
+        ),
+        (
             "worn-rail.profile",
             standard::worn_rail(&Default::default()).unwrap(),
             LengthUnit::In,
