@@ -337,15 +337,20 @@ fn aar_two_point_at_report_flange_clearance() {
     assert!((t.row_near(0.0).left.main.r / INCH - 14.0).abs() < 1e-9);
 }
 
-/// The report's Heumann wheel: single-point contact at every excursion, conicity about 0.20.
-/// Over the spec's full shift range (±0.8 in) the contact migrates continuously from the tread
-/// to the flange: no jump and no second point on either wheel, a contact angle that never
-/// decreases as the wheel moves towards its flange (a decrease would be the rigid wheelset
-/// climbing over the flange face onto the tip), a steep, flange-like contact angle (above
-/// 1.0 rad) at 0.8 in, and no rolling-radius step between neighbouring rows (0.0025 in apart)
-/// above 0.015 in, i.e. dr/de < 6: a two-point jump on these profiles is a step of 0.2-0.4 in
-/// in one row (the AAR wheel's is 0.40 in), and the former R0.6 in flange root, which swept the
-/// contact from 0.45 rad to the flange face within 0.035 in, made steps of about 0.03 in.
+/// The report's Heumann wheel: single-point contact at every excursion, conicity 0.20 (Table
+/// 2.1) over the range of excursions the wheelsets use in a 10 degree curve, not at one
+/// amplitude. Over the spec's full shift range (±0.95 in) the contact migrates continuously
+/// from the tread to the flange: no jump and no second point on either wheel, a contact angle
+/// that never decreases as the wheel moves towards its flange (a decrease would be the rigid
+/// wheelset climbing over the flange face onto the tip), a steep, flange-like contact angle
+/// (above 1.0 rad) at the end of the range, and no rolling-radius step between neighbouring
+/// rows (0.0025 in apart) above 0.015 in, i.e. dr/de < 6: a two-point jump on these profiles is
+/// a step of 0.2-0.4 in in one row (the AAR wheel's is 0.40 in), and the former R0.6 in flange
+/// root, which swept the contact from 0.45 rad to the flange face within 0.035 in, made steps
+/// of about 0.03 in. The rolling-radius difference does not flatten: `Δr / (2y)` and the
+/// EN 15302 equivalent conicity stay within 0.20 ± 0.01 for amplitudes to 0.55 in and never
+/// fall below 0.19 at any shift of the range (the first reconstruction's fell to 0.10 at
+/// 0.32 in, `profiles/heumann-2025-worn-rail.geometry.ron`).
 #[test]
 fn heumann_single_point_and_conicity() {
     let t = shipped("heumann-worn-rail.geometry.ron");
@@ -355,8 +360,8 @@ fn heumann_single_point_and_conicity() {
         .map(|r| r.shift)
         .fold(f64::NEG_INFINITY, f64::max);
     assert!(
-        (max / INCH - 0.8).abs() < 1e-9,
-        "range to 0.8 in: {}",
+        (max / INCH - 0.95).abs() < 1e-9,
+        "range to 0.95 in: {}",
         max / INCH
     );
     assert!(
@@ -392,12 +397,42 @@ fn heumann_single_point_and_conicity() {
             w[1].shift / INCH
         );
     }
-    let end = t.row_near(0.8 * INCH);
+    let end = t.row_near(0.95 * INCH);
     assert!(
         end.left.main.delta > 1.0,
-        "contact angle at 0.8 in: {}",
+        "contact angle at 0.95 in: {}",
         end.left.main.delta
     );
+    // Conicity over the working range.
+    for r in t.rows.iter().filter(|r| r.shift > 0.0) {
+        let ratio = (r.left.main.r - r.right.main.r) / (2.0 * r.shift);
+        assert!(
+            ratio > 0.19,
+            "delta r / 2y {ratio} at {} in",
+            r.shift / INCH
+        );
+    }
+    let spec =
+        GeometrySpec::load(repo_root().join("profiles/heumann-worn-rail.geometry.ron")).unwrap();
+    let f = dycurv_rail::contact_geometry::conicity_function(&spec, &t).unwrap();
+    let working: Vec<_> = f
+        .points
+        .iter()
+        .filter(|p| p.amplitude <= 0.55 * INCH)
+        .collect();
+    assert!(working.len() >= 27, "{}", working.len());
+    for p in working {
+        for (what, v) in [
+            ("tan gamma_e", p.equivalent),
+            ("delta r / 2y", p.delta_r_ratio),
+        ] {
+            assert!(
+                (v - 0.20).abs() < 0.01,
+                "{what} {v} at {} in",
+                p.amplitude / INCH
+            );
+        }
+    }
     // Centred rolling radius 14.0 in, contact on the tape line.
     let c = t.row_near(0.0);
     assert!((c.left.main.r / INCH - 14.0).abs() < 1e-9);
@@ -827,15 +862,16 @@ mod calib {
             0.32,
         );
         println!("AAR flange thickness {t:.6} in");
-        // Heumann: for each tread radius the tip radius that centres the contact on the tape
-        // line; then the tread radius (bisection) for an equivalent conicity of 0.20.
+        // Heumann, first reconstruction (2025): for each tread radius the tip radius that
+        // centres the contact on the tape line; then the tread radius (bisection) for an
+        // equivalent conicity of 0.20. (The shipped wheel's tread is designed, not calibrated.)
         let centre = |rw: f64, rho0: f64| -> f64 {
             secant(
                 |rho| {
                     let p = standard::heumann(&standard::Heumann {
                         tip_radius: rho * INCH,
                         tread_radius: rw * INCH,
-                        ..Default::default()
+                        ..standard::Heumann::v2025()
                     })
                     .unwrap();
                     table_for(&p, "heu").row_near(0.0).left.main.y_wheel / INCH
@@ -853,7 +889,7 @@ mod calib {
             let p = standard::heumann(&standard::Heumann {
                 tip_radius: rho * INCH,
                 tread_radius: mid * INCH,
-                ..Default::default()
+                ..standard::Heumann::v2025()
             })
             .unwrap();
             let c = table_for(&p, "heu").conicity.equivalent;
