@@ -282,7 +282,10 @@ fn geometry_writes_table_summary_plots_and_manifest() {
     assert_eq!(cf["limit_set_by"], "flange clearance");
     assert!((cf["limit"].as_f64().unwrap() - fl.min(fr)).abs() < 1e-9);
     let pts = cf["points"].as_array().unwrap();
-    let amps: Vec<f64> = pts.iter().map(|p| p["amplitude"].as_f64().unwrap()).collect();
+    let amps: Vec<f64> = pts
+        .iter()
+        .map(|p| p["amplitude"].as_f64().unwrap())
+        .collect();
     assert!((amps[0] - 0.5).abs() < 1e-12, "{amps:?}");
     assert!(*amps.last().unwrap() < fl.min(fr) && amps.last().unwrap() + 0.5 >= fl.min(fr));
     let at3 = pts
@@ -381,7 +384,10 @@ fn geometry_of_a_cone_has_its_taper_as_conicity() {
     let spread = rows.iter().map(|r| r[1]).fold(f64::NEG_INFINITY, f64::max)
         - rows.iter().map(|r| r[1]).fold(f64::INFINITY, f64::min);
     assert!(spread < 1e-3 * expected, "conicity varies by {spread}");
-    assert_eq!(json["conicity_function"]["limit_set_by"], "shift range of the spec (single-point pair)");
+    assert_eq!(
+        json["conicity_function"]["limit_set_by"],
+        "shift range of the spec (single-point pair)"
+    );
     assert!(out.join("geometry-conicity.svg").exists());
     std::fs::remove_dir_all(&work).unwrap();
 }

@@ -468,8 +468,9 @@ fn conventional_cars_critical_speed_matches_a_hand_assembled_linear_model() {
 
 /// The report designed its six baseline cars to share one linear critical speed (section
 /// 3.5). With the centre plates sliding (the interim analyses' breakaway assumption) the
-/// six cars' critical speeds lie within 20 % of their mean (measured: 105, 96, 93, 118, 115,
-/// 129 mph); a locked centre plate would spread them from 168 mph to beyond 600 mph.
+/// six cars' critical speeds lie within 20 % of their mean (measured: 105, 96, 93, 130, 128,
+/// 133 mph, -19 / +16 %; with the first Heumann reconstruction 118, 115, 129 mph); a locked
+/// centre plate would spread them from 168 mph to beyond 600 mph.
 #[test]
 fn baseline_cars_share_one_critical_speed_with_sliding_centre_plates() {
     let cars = [

@@ -21,7 +21,13 @@ fn arc_wheel(rw: f64, slope: f64) -> Profile {
             (y, c.1 + (rw * rw - (y - c.0) * (y - c.0)).sqrt())
         })
         .collect();
-    Profile::from_points(ProfileKind::Wheel, "arc wheel", &["test wheel: one arc"], &pts).unwrap()
+    Profile::from_points(
+        ProfileKind::Wheel,
+        "arc wheel",
+        &["test wheel: one arc"],
+        &pts,
+    )
+    .unwrap()
 }
 
 /// A rail head whose crown is one arc of radius `rr` (m) to 0.12 rad each side, then R13 mm
@@ -133,7 +139,11 @@ fn circular_arc_pair_gives_the_closed_form_conicity() {
             "{what} at 0.5 mm: {v} against {expected}"
         );
     }
-    assert!(first.intercept.abs() < 1e-9, "symmetric pair: {}", first.intercept);
+    assert!(
+        first.intercept.abs() < 1e-9,
+        "symmetric pair: {}",
+        first.intercept
+    );
 }
 
 /// The same rail with a 1:20 cone (the closed form with `rw` infinite): the conicity is the
@@ -152,7 +162,10 @@ fn cone_gives_its_conicity_at_every_amplitude() {
     let f = conicity_function(&spec, &t).unwrap();
     assert_eq!(f.points.len(), 5);
     for p in &f.points {
-        for (what, v) in [("tan gamma_e", p.equivalent), ("delta r / 2y", p.delta_r_ratio)] {
+        for (what, v) in [
+            ("tan gamma_e", p.equivalent),
+            ("delta r / 2y", p.delta_r_ratio),
+        ] {
             assert!(
                 (v - expected).abs() < 1e-3 * expected,
                 "{what} at {} mm: {v} against {expected}",

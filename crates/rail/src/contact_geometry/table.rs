@@ -596,9 +596,8 @@ fn equivalent_conicity(
     phi_at: &dyn Fn(i64) -> f64,
 ) -> Result<Conicity, GeometryError> {
     let amp = spec.conicity_amplitude;
-    let (equivalent, intercept) = super::conicity::regression(pair, spec, amp, &|y| {
-        phi_at((y / spec.step).round() as i64)
-    })?;
+    let (equivalent, intercept) =
+        super::conicity::regression(pair, spec, amp, &|y| phi_at((y / spec.step).round() as i64))?;
     // Linear conicity: least-squares slope of Δr over 9 points in ±eps.
     let eps = (spec.step).min(amp / 20.0);
     let mut sxy = 0.0;
