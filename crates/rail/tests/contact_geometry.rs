@@ -433,11 +433,15 @@ fn heumann_single_point_and_conicity() {
             );
         }
     }
-    // Centred rolling radius 14.0 in, contact on the tape line.
+    // Centred rolling radius 14.0 in, contact on the tape line: within half a sample step
+    // (0.1 mm = 0.0039 in) of it. The wheel's curvature steps at the tape line from the
+    // field-side cone's 0 to the designed tread's 1/11.76 in, and the interpolating spline
+    // spreads that step over a few samples, so the rigid contact (where the spline's slope is
+    // the rail's) lies 0.001 in flangeward of it.
     let c = t.row_near(0.0);
     assert!((c.left.main.r / INCH - 14.0).abs() < 1e-9);
     assert!(
-        c.left.main.y_wheel.abs() < 1e-3 * INCH,
+        c.left.main.y_wheel.abs() < 0.002 * INCH,
         "{}",
         c.left.main.y_wheel / INCH
     );
