@@ -3,6 +3,7 @@
 #   cargo fmt --all --check
 #   cargo clippy --workspace --all-targets -- -D warnings
 #   cargo test --workspace          (the test profile is optimised)
+#   scripts/slurm-test.sh           (a single-node Slurm cluster runs a planned batch; as root)
 # Stops at the first failure with a non-zero exit code and its full output. On success it
 # prints only the test runner's summary lines.
 set -euo pipefail
@@ -35,7 +36,11 @@ cp "$log" "$tests_log"
 for example in report_comparison spiral_length_study curvature_study; do
     step "example $example" cargo run --quiet --example "$example"
 done
+# a real single-node Slurm cluster runs a planned batch (skipped, saying why, when not root)
+step "slurm" bash scripts/slurm-test.sh
+slurm_line="$(grep -E '^slurm test:' "$log" || true)"
 cp "$tests_log" "$log"
+[ -n "$slurm_line" ] && echo "$slurm_line"
 # The runner's summary lines, then the totals as one plain line.
 grep -E '^test result:' "$log" || true
 awk '/^test result:/ {

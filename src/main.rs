@@ -5,7 +5,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use dycurv::commands::{
-    self, BatchArgs, CompareArgs, GeometryArgs, RunArgs, StabilityArgs, SteadyArgs, TrackArgs,
+    self, batch::BatchAction, batch::BatchCommand, CompareArgs, GeometryArgs, RunArgs,
+    StabilityArgs, SteadyArgs, TrackArgs,
 };
 use dycurv::error::CliError;
 
@@ -110,7 +111,8 @@ enum Command {
     /// out/stability
     Stability(StabilityArgs),
 
-    /// Run every model on every scenario, in parallel, and tabulate the results.
+    /// Run every model on every scenario, in parallel, and tabulate the results; or plan such a
+    /// batch, run it in shards (on this machine or as a Slurm job array), and merge it.
     ///
     /// Every file is read and every case built (as `dycurv run` builds it) before anything
     /// runs: invalid data in any case is bad input and nothing is written. Each case writes its own output folder
@@ -118,10 +120,22 @@ enum Command {
     /// `batch.md` with one row per case. A case whose solver fails keeps its results up to
     /// the failure and the others go on; the batch then exits with 3.
     ///
+    /// A planned batch: `dycurv batch MODELS... --plan-only --out DIR` (or `dycurv batch plan
+    /// MODELS... --out DIR`) checks and builds every case and writes DIR/plan.json with a copy
+    /// of every input file; `dycurv batch run DIR --shard K/N` runs a share of the cases
+    /// (skipping those done), `dycurv batch status DIR` counts them, `dycurv batch merge DIR`
+    /// writes the same batch.csv|json|md as a local batch, and `dycurv batch slurm DIR
+    /// --submit` runs the shards as a Slurm job array with the merge after it. (A model file
+    /// named like a subcommand, e.g. `run`, is written `./run`.)
+    ///
     /// Example: dycurv batch models/conventional-new-aar.ron models/radial-new-aar.ron
     /// --scenarios models/scenarios/curve-entry-5deg.ron,models/scenarios/curve-entry-10deg.ron
     /// --out out/batch
-    Batch(BatchArgs),
+    #[command(
+        subcommand_value_name = "STEP",
+        subcommand_help_heading = "Steps of a planned batch"
+    )]
+    Batch(BatchCommand),
 }
 
 /// Checks that every input file named on the command line exists and is a file, so that a
@@ -141,9 +155,16 @@ fn check_inputs(command: &Command) -> Result<(), CliError> {
         }
         Command::Steady(a) => files.push(&a.model),
         Command::Stability(a) => files.push(&a.model),
-        Command::Batch(a) => {
-            files.extend(a.models.iter().map(|p| p.as_path()));
-            files.extend(a.scenarios.iter().map(|p| p.as_path()));
+        Command::Batch(b) => {
+            let local = match &b.action {
+                Some(BatchAction::Plan(a)) => Some(a),
+                Some(_) => None,
+                None => b.local.as_ref(),
+            };
+            if let Some(a) = local {
+                files.extend(a.models.iter().map(|p| p.as_path()));
+                files.extend(a.scenarios.iter().map(|p| p.as_path()));
+            }
         }
     }
     for f in files {
@@ -169,7 +190,7 @@ fn dispatch(command: &Command) -> Result<(), CliError> {
         Command::Compare(a) => commands::run::compare(a),
         Command::Steady(a) => commands::run::steady(a),
         Command::Stability(a) => commands::run::stability(a),
-        Command::Batch(a) => commands::run::batch(a),
+        Command::Batch(b) => commands::run::batch(b),
     }
 }
 

@@ -35,7 +35,9 @@ pub fn main(args: &GeometryArgs) -> Result<(), CliError> {
         None => table.display_unit,
     };
 
+    let formats = crate::commands::table_formats(&args.format)?;
     let mut dir = RunDir::create(&args.out, command_line())?;
+    dir.set_formats(formats);
     dir.set_metadata("spec", args.spec.display().to_string());
     dir.set_metadata("length_unit", unit.name());
     let result = write_results(&mut dir, &table, unit);
@@ -82,7 +84,7 @@ fn write_results(
     table: &GeometryTable,
     unit: LengthUnit,
 ) -> Result<(), CliError> {
-    dir.write_with(
+    dir.write_table_with(
         "geometry.csv",
         "contact geometry against lateral shift (lengths in the unit named in geometry.json, angles in rad)",
         |p| {

@@ -13,6 +13,7 @@ use dycurv_multibody::units::{Quantity, UnitSystem};
 
 use crate::error::CliError;
 
+pub mod batch;
 pub mod geometry;
 pub mod track;
 
@@ -70,6 +71,28 @@ impl From<UnitsArg> for UnitSystem {
             UnitsArg::Us => UnitSystem::Us,
         }
     }
+}
+
+/// A table format (`--format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TableFormatArg {
+    /// CSV with `name [unit]` headers.
+    Csv,
+    /// Apache Parquet with the unit in each column's metadata.
+    Parquet,
+}
+
+/// The table formats a `--format` list names.
+pub fn table_formats(list: &[TableFormatArg]) -> Result<crate::output::TableFormats, CliError> {
+    let names: Vec<&str> = list
+        .iter()
+        .map(|f| match f {
+            TableFormatArg::Csv => "csv",
+            TableFormatArg::Parquet => "parquet",
+        })
+        .collect();
+    crate::output::TableFormats::from_names(&names)
+        .map_err(|e| CliError::Usage(format!("--format: {e}")))
 }
 
 /// Time integrator of a transient run (`--solver`).
@@ -276,6 +299,18 @@ pub struct RunArgs {
     /// state.
     #[arg(long)]
     pub rk4_step_auto: bool,
+    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
+    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
+    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
+    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "csv",
+        value_name = "LIST"
+    )]
+    pub format: Vec<TableFormatArg>,
     /// Change one value of the vehicle definition for this run, `PATH=VALUE` (repeatable):
     /// `PATH` is the field's dotted path as `models/README.md` names it, through enums and by
     /// list index or name (`truck.primary.kx`, `wheelset.contact.mu_flange`,
@@ -354,6 +389,18 @@ pub struct CompareArgs {
     /// Relative tolerance of the reference solution (CVODE BDF, events located).
     #[arg(long, default_value_t = 1e-9, value_name = "RTOL")]
     pub reference_rtol: f64,
+    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
+    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
+    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
+    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "csv",
+        value_name = "LIST"
+    )]
+    pub format: Vec<TableFormatArg>,
     /// Change one value of the model or scenario, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`; every solver runs with it.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
@@ -431,6 +478,18 @@ pub struct SteadyArgs {
     /// Centre-plate (secondary yaw) torque: `zero` or `breakaway` (`T_o` acting).
     #[arg(long, value_enum, default_value = "zero")]
     pub centre_plate: CentrePlateArg,
+    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
+    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
+    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
+    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "csv",
+        value_name = "LIST"
+    )]
+    pub format: Vec<TableFormatArg>,
     /// Change one value of the vehicle definition, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
@@ -472,6 +531,18 @@ pub struct StabilityArgs {
     /// unless suffixed; default 0.5 m/s^2.
     #[arg(long, value_name = "A", requires = "nonlinear")]
     pub deceleration: Option<Measure>,
+    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
+    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
+    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
+    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "csv",
+        value_name = "LIST"
+    )]
+    pub format: Vec<TableFormatArg>,
     /// Change one value of the vehicle definition, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
@@ -490,6 +561,18 @@ pub struct GeometryArgs {
     /// `display_unit`. Angles are always in rad in the CSV (degrees in the plots).
     #[arg(long, value_enum)]
     pub units: Option<UnitsArg>,
+    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
+    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
+    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
+    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "csv",
+        value_name = "LIST"
+    )]
+    pub format: Vec<TableFormatArg>,
 }
 
 /// Arguments of `dycurv track`: a scenario's track as a table and plots.
@@ -507,6 +590,18 @@ pub struct TrackArgs {
     /// length unit of the chosen system (1 ft or 1 m).
     #[arg(long, value_name = "LENGTH")]
     pub step: Option<Measure>,
+    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
+    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
+    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
+    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "csv",
+        value_name = "LIST"
+    )]
+    pub format: Vec<TableFormatArg>,
 }
 
 /// Arguments of `dycurv batch`: every model on every scenario.
@@ -551,11 +646,31 @@ pub struct BatchArgs {
     /// (9 cases per model and scenario).
     #[arg(long, value_name = "PATH=V1,V2,...", value_parser = crate::simulation::overrides::parse_variation)]
     pub vary: Vec<crate::simulation::overrides::Variation>,
+    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
+    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
+    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
+    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "csv",
+        value_name = "LIST"
+    )]
+    pub format: Vec<TableFormatArg>,
+    /// Check and build every case, then write the plan instead of running it:
+    /// `DIR/plan.json` (every case with its model, scenario and `--vary` values, the options,
+    /// and the SHA-256 of every input file: models, scenarios, geometry specs, profiles,
+    /// functions files) and a copy of those files under `DIR/inputs/`. Run it with
+    /// `dycurv batch run DIR [--shard K/N]`, merge with `dycurv batch merge DIR`.
+    #[arg(long)]
+    pub plan_only: bool,
 }
 
 /// Entry points of the simulation subcommands (implemented in [`crate::simulation`]).
 pub mod run {
-    use super::{BatchArgs, CompareArgs, RunArgs, StabilityArgs, SteadyArgs};
+    use super::batch::{BatchAction, BatchCommand};
+    use super::{CompareArgs, RunArgs, StabilityArgs, SteadyArgs};
     use crate::error::CliError;
 
     /// `dycurv run`: one transient simulation (see [`crate::simulation::command`]).
@@ -580,9 +695,29 @@ pub mod run {
     }
 
     /// `dycurv batch`: every model on every scenario, in parallel (see
-    /// [`crate::simulation::batch`]).
-    pub fn batch(args: &BatchArgs) -> Result<(), CliError> {
-        crate::simulation::batch::batch_main(args)
+    /// [`crate::simulation::batch`]), or a step of a planned batch (see
+    /// [`crate::simulation::sweep`]).
+    pub fn batch(cmd: &BatchCommand) -> Result<(), CliError> {
+        use crate::simulation::{batch, sweep};
+        match &cmd.action {
+            None => match &cmd.local {
+                Some(args) => batch::batch_main(args),
+                None => Err(CliError::Usage(
+                    "dycurv batch: give the model files and --out DIR, or a step (plan, run, \
+                     merge, status, slurm); see `dycurv batch --help`"
+                        .into(),
+                )),
+            },
+            Some(BatchAction::Plan(args)) => {
+                let mut args = args.clone();
+                args.plan_only = true;
+                batch::batch_main(&args)
+            }
+            Some(BatchAction::Run(a)) => sweep::shard::run_main(a),
+            Some(BatchAction::Merge(a)) => sweep::merge::merge_main(a),
+            Some(BatchAction::Status(a)) => sweep::shard::status_main(a),
+            Some(BatchAction::Slurm(a)) => sweep::slurm::slurm_main(a),
+        }
     }
 }
 

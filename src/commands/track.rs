@@ -47,7 +47,9 @@ pub fn main(args: &TrackArgs) -> Result<(), CliError> {
             track.length()
         )));
     }
+    let formats = crate::commands::table_formats(&args.format)?;
     let mut dir = RunDir::create(&args.out, std::env::args().collect::<Vec<_>>().join(" "))?;
+    dir.set_formats(formats);
     dir.set_metadata("scenario", args.scenario.display().to_string());
     let result = write_results(&mut dir, &scn, &track, units, step, n);
     super::finish_dir(dir, result)

@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use super::{format_number, OutputError};
+use super::OutputError;
 
 /// One column of a [`TimeHistory`]: its name, the unit it is written in, and the size of that
 /// unit in SI (values are stored in SI and divided by `si_per_unit` when written).
@@ -167,18 +167,32 @@ impl TimeHistory {
 
     /// Writes the table as CSV: one header line `name [unit]` per column, then one line per
     /// row with each value in its column's display unit (10 significant digits).
-    pub fn write_csv<W: Write>(&self, writer: W) -> Result<(), csv::Error> {
-        let mut w = csv::Writer::from_writer(writer);
-        w.write_record(self.columns.iter().map(Column::header))?;
-        let n = self.columns.len();
-        for row in self.data.chunks_exact(n) {
-            w.write_record(
-                row.iter()
-                    .zip(&self.columns)
-                    .map(|(v, c)| format_number(v / c.si_per_unit)),
-            )?;
+    pub fn write_csv<W: Write>(&self, mut writer: W) -> Result<(), csv::Error> {
+        // the header through the csv crate (it quotes a name that needs it); the numbers,
+        // which never need quoting, laid out directly, a block of rows at a time
+        {
+            let mut w = csv::Writer::from_writer(&mut writer);
+            w.write_record(self.columns.iter().map(Column::header))?;
+            w.flush()?;
         }
-        w.flush()?;
+        let n = self.columns.len();
+        let scale: Vec<f64> = self.columns.iter().map(|c| c.si_per_unit).collect();
+        let mut line = String::with_capacity(64 * 1024);
+        for row in self.data.chunks_exact(n) {
+            for (j, (v, s)) in row.iter().zip(&scale).enumerate() {
+                if j > 0 {
+                    line.push(',');
+                }
+                super::push_number(&mut line, v / s);
+            }
+            line.push('\n');
+            if line.len() > 60 * 1024 {
+                writer.write_all(line.as_bytes())?;
+                line.clear();
+            }
+        }
+        writer.write_all(line.as_bytes())?;
+        writer.flush()?;
         Ok(())
     }
 

@@ -14,6 +14,8 @@
 //! - [`Figure`]: one or more vertically stacked [`Panel`]s with line series, a legend,
 //!   vertical [`Marker`]s and shaded [`Span`]s (track sections), rendered to PNG and SVG from
 //!   the same description with an embedded font (no fontconfig needed).
+//! - [`TableFormats`]: tables as CSV and/or Apache Parquet ([`parquet`]: typed columns, the
+//!   unit in each column's metadata), chosen per folder with [`RunDir::set_formats`].
 //! - [`Progress`]: a progress bar on stderr for long runs, or a line every 10 % when stderr is
 //!   not a terminal or `CI` is set.
 //!
@@ -44,10 +46,12 @@
 //! ```
 
 mod history;
+pub mod parquet;
 mod plot;
 mod progress;
 mod run_dir;
 mod summary;
+mod tables;
 
 use std::path::PathBuf;
 
@@ -56,6 +60,7 @@ pub use plot::{Figure, Marker, Panel, Rgb, Series, Span};
 pub use progress::{Progress, ProgressMode};
 pub use run_dir::{FileRecord, RunDir, INCOMPLETE_MARKER, MANIFEST};
 pub use summary::{write_json_pretty, Summary};
+pub use tables::{parquet_name, TableFormats};
 
 /// Errors of the output layer.
 #[derive(Debug, thiserror::Error)]
@@ -156,6 +161,114 @@ impl OutputError {
 /// (e.g. `1.0999999999999999` from mm → m → mm); 10 digits are far beyond the accuracy of
 /// any result.
 pub(crate) fn format_number(v: f64) -> String {
+    let mut s = String::with_capacity(24);
+    push_number(&mut s, v);
+    s
+}
+
+/// [`format_number`] appended to `out`, without a temporary string: the value is formatted
+/// once to 10 significant digits (`{:.9e}`) and that digit string laid out as the shortest
+/// form of the rounded value prints (the shortest digits that read back as the double nearest
+/// a 10-digit decimal are that decimal's own, trailing zeros dropped).
+pub(crate) fn push_number(out: &mut String, v: f64) {
+    use std::fmt::Write;
+    if v == 0.0 || !v.is_finite() {
+        // a zero of either sign is "0"; a value that is not finite never reaches a result
+        // file (the tables refuse it), but is printed as Rust prints it
+        if v == 0.0 {
+            out.push('0');
+        } else {
+            let _ = write!(out, "{v}");
+        }
+        return;
+    }
+    let mut buf = StackStr::<32>::new();
+    let _ = write!(buf, "{v:.9e}");
+    let text = buf.as_str();
+    let (mantissa, exp) = text.split_once('e').unwrap_or((text, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let (negative, mantissa) = match mantissa.strip_prefix('-') {
+        Some(m) => (true, m),
+        None => (false, mantissa),
+    };
+    // the significant digits, trailing zeros dropped
+    let mut digits = StackStr::<16>::new();
+    for c in mantissa.bytes().filter(u8::is_ascii_digit) {
+        digits.push_byte(c);
+    }
+    let d = digits.as_str().trim_end_matches('0');
+    let d = if d.is_empty() { "0" } else { d };
+    if negative {
+        out.push('-');
+    }
+    if (-4..15).contains(&exp) {
+        let n = d.len() as i32;
+        if exp < 0 {
+            out.push_str("0.");
+            for _ in 0..(-exp - 1) {
+                out.push('0');
+            }
+            out.push_str(d);
+        } else if n > exp + 1 {
+            let split = (exp + 1) as usize;
+            out.push_str(&d[..split]);
+            out.push('.');
+            out.push_str(&d[split..]);
+        } else {
+            out.push_str(d);
+            for _ in 0..(exp + 1 - n) {
+                out.push('0');
+            }
+        }
+    } else {
+        out.push_str(&d[..1]);
+        if d.len() > 1 {
+            out.push('.');
+            out.push_str(&d[1..]);
+        }
+        let _ = write!(out, "e{exp}");
+    }
+}
+
+/// A fixed-capacity ASCII string on the stack, for formatting a number without allocating.
+struct StackStr<const N: usize> {
+    bytes: [u8; N],
+    len: usize,
+}
+
+impl<const N: usize> StackStr<N> {
+    fn new() -> Self {
+        StackStr {
+            bytes: [0; N],
+            len: 0,
+        }
+    }
+    fn push_byte(&mut self, b: u8) {
+        if self.len < N {
+            self.bytes[self.len] = b;
+            self.len += 1;
+        }
+    }
+    fn as_str(&self) -> &str {
+        std::str::from_utf8(&self.bytes[..self.len]).unwrap_or("")
+    }
+}
+
+impl<const N: usize> std::fmt::Write for StackStr<N> {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        if self.len + s.len() > N {
+            return Err(std::fmt::Error);
+        }
+        self.bytes[self.len..self.len + s.len()].copy_from_slice(s.as_bytes());
+        self.len += s.len();
+        Ok(())
+    }
+}
+
+/// The formatting [`format_number`] had before [`push_number`]: format, read back, format
+/// again; kept for the test that the two agree.
+#[cfg(test)]
+fn format_number_reference(v: f64) -> String {
     if v == 0.0 {
         return "0".to_string();
     }
@@ -170,7 +283,7 @@ pub(crate) fn format_number(v: f64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::format_number;
+    use super::{format_number, format_number_reference};
 
     #[test]
     fn numbers_round_trip_at_ten_digits() {
@@ -182,6 +295,51 @@ mod tests {
         for v in [1.234_567_89e-12, 9.87e20, -0.5, 123_456.789] {
             let back: f64 = format_number(v).parse().unwrap();
             assert!(((back - v) / v).abs() < 1e-9, "{v}");
+        }
+    }
+
+    /// The one-pass layout prints what formatting, reading back and formatting again printed,
+    /// over values of every magnitude and sign, the range limits and roundings that carry
+    /// into a new digit (9.9999999996 -> 10).
+    #[test]
+    fn one_pass_layout_equals_the_reference() {
+        let mut values = vec![
+            1e-4,
+            9.9999999996e-5,
+            1e15,
+            9.99999999996e14,
+            0.1,
+            1.0,
+            10.0,
+            9.9999999996,
+            123_456_789_012.0,
+            1.5e-300,
+            4.9e-324,
+            f64::MAX,
+            -f64::MIN_POSITIVE,
+            0.3048,
+            25.4,
+            1.0 / 3.0,
+            -2.0 / 3.0,
+            100.0,
+            1e7,
+            12_345.678_9,
+        ];
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..20_000 {
+            // a xorshift walk over the bit patterns of finite doubles
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = f64::from_bits(x);
+            if v.is_finite() {
+                values.push(v);
+            }
+            let e = ((x >> 11) % 40) as i32 - 20;
+            values.push(((x % 2_000_001) as f64 - 1e6) * 10f64.powi(e));
+        }
+        for v in values {
+            assert_eq!(format_number(v), format_number_reference(v), "{v:e}");
         }
     }
 }

@@ -10,6 +10,8 @@ use serde::{Deserialize, Serialize};
 
 use super::{Figure, OutputError, TimeHistory};
 
+mod reopen;
+
 /// Name of the manifest written by [`RunDir::finish`]; it exists only in a complete run.
 pub const MANIFEST: &str = "manifest.json";
 /// Name of the marker present while a run is in progress and left by a failed run.
@@ -77,6 +79,7 @@ pub struct RunDir {
     files: Vec<FileRecord>,
     metadata: serde_json::Map<String, serde_json::Value>,
     state: State,
+    formats: super::TableFormats,
 }
 
 impl RunDir {
@@ -105,6 +108,7 @@ impl RunDir {
             files: Vec::new(),
             metadata: serde_json::Map::new(),
             state: State::Open,
+            formats: super::TableFormats::default(),
         };
         dir.write_marker(&format!(
             "This dycurv run has not finished.\n\
@@ -125,6 +129,17 @@ impl RunDir {
     /// The files completed so far, in order of writing.
     pub fn files(&self) -> &[FileRecord] {
         &self.files
+    }
+
+    /// Chooses the formats the folder's tables are written in ([`RunDir::write_csv`],
+    /// [`RunDir::write_table`]); CSV only until set.
+    pub fn set_formats(&mut self, formats: super::TableFormats) {
+        self.formats = formats;
+    }
+
+    /// The formats the folder's tables are written in.
+    pub fn formats(&self) -> super::TableFormats {
+        self.formats
     }
 
     /// Adds a metadata entry to the manifest (e.g. `"units"`, `"model"`, `"solver"`).
@@ -180,14 +195,15 @@ impl RunDir {
         self.write_with(name, description, |p| write_file(p, bytes))
     }
 
-    /// Writes a time history as CSV to file `name`.
+    /// Writes a time history as CSV to file `name`, and/or as Parquet to its `.parquet` twin,
+    /// as the folder's formats ask ([`RunDir::set_formats`]); returns the first file's path.
     pub fn write_csv(
         &mut self,
         name: &str,
         description: &str,
         history: &TimeHistory,
     ) -> Result<PathBuf, OutputError> {
-        self.write_with(name, description, |p| history.write_csv_file(p))
+        self.write_history(name, description, history)
     }
 
     /// Writes `value` as pretty-printed JSON (with a final newline) to file `name`.

@@ -14,13 +14,13 @@ use crate::commands::BatchArgs;
 use crate::error::CliError;
 use crate::output::RunDir;
 use dycurv_multibody::units::UnitSystem;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// One row of the batch table (values in the batch's unit system).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BatchRow {
     /// Model file.
     pub model: String,
@@ -67,10 +67,34 @@ pub struct BatchRow {
     pub message: String,
 }
 
-struct Case {
-    model: PathBuf,
-    scenario: scenario::Scenario,
-    folder: String,
+/// One case of a batch: a model on a scenario with the case's `--vary` values (in
+/// `scenario.overrides`).
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// The vehicle file the case reads (a plan's copy of it, for a planned case).
+    pub model: PathBuf,
+    /// The vehicle file as the batch tables name it (as typed on the command line).
+    pub model_label: String,
+    /// The scenario with the case's overrides; its `path` is the file as typed (a planned
+    /// case reads the plan's copy, checked to be the same bytes).
+    pub scenario: scenario::Scenario,
+    /// The case's folder under `cases/`.
+    pub folder: String,
+}
+
+/// How every case of a batch runs and writes (the batch's options other than its files).
+#[derive(Debug, Clone, Copy)]
+pub struct CaseSettings {
+    /// `--solver`.
+    pub solver: Option<crate::commands::SolverChoice>,
+    /// `--rk4-step-auto`.
+    pub rk4_step_auto: bool,
+    /// `--summary-only`.
+    pub summary_only: bool,
+    /// The unit system of the results.
+    pub units: UnitSystem,
+    /// The formats tables are written in.
+    pub formats: crate::output::TableFormats,
 }
 
 impl Case {
@@ -85,8 +109,10 @@ fn stem(p: &Path) -> String {
         .unwrap_or_else(|| "case".into())
 }
 
-/// Entry point of `dycurv batch`.
-pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
+/// Checks `args` and lists the batch's cases (every model on every scenario at every `--vary`
+/// combination, in the tables' order) with the unit system of the results; every file is read
+/// and checked, but no case is built yet ([`check_cases`]).
+pub(crate) fn list_cases(args: &BatchArgs) -> Result<(Vec<Case>, UnitSystem), CliError> {
     if args.rk4_step_auto && args.solver != Some(crate::commands::SolverChoice::Rk4) {
         return Err(CliError::Usage(
             "--rk4-step-auto applies to --solver rk4 only".into(),
@@ -147,23 +173,58 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
                     .map_err(|e| case_error(&folder, m, &s.path, combo, e))?;
                 cases.push(Case {
                     model: m.clone(),
+                    model_label: m.display().to_string(),
                     scenario,
                     folder,
                 });
             }
         }
     }
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .min(cases.len())
-        .max(1);
+    Ok((cases, units))
+}
+
+/// The number of cases run at a time: `--jobs`, else the CPUs Slurm gave the task
+/// (`SLURM_CPUS_PER_TASK`), else every CPU; at most one per case, at least one.
+pub(crate) fn default_jobs(jobs: Option<usize>, cases: usize) -> usize {
+    jobs.or_else(|| {
+        std::env::var("SLURM_CPUS_PER_TASK")
+            .ok()
+            .and_then(|v| v.trim().parse::<usize>().ok())
+            .filter(|&n| n > 0)
+    })
+    .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+    .min(cases)
+    .max(1)
+}
+
+impl CaseSettings {
+    /// The settings `args` give, with results in `units`.
+    pub(crate) fn of(args: &BatchArgs, units: UnitSystem) -> Result<CaseSettings, CliError> {
+        Ok(CaseSettings {
+            solver: args.solver,
+            rk4_step_auto: args.rk4_step_auto,
+            summary_only: args.summary_only,
+            units,
+            formats: crate::commands::table_formats(&args.format)?,
+        })
+    }
+}
+
+/// Entry point of `dycurv batch`.
+pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
+    let (cases, units) = list_cases(args)?;
+    let settings = CaseSettings::of(args, units)?;
+    let jobs = default_jobs(args.jobs, cases.len());
     // every case built on its scenario as `dycurv run` builds it before its output folder
     // exists (vehicle, contact geometry, track, model, initial state and modes): invalid data
     // in any case is bad input, exit 2, with nothing run or written
-    check_cases(&cases, args, jobs)?;
+    check_cases(&cases, settings.solver, jobs)?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
+    if args.plan_only {
+        return super::sweep::plan::write_plan(args, &cases, &settings, &command);
+    }
     let mut dir = RunDir::create(&args.out, command.clone())?;
+    dir.set_formats(settings.formats);
     dir.set_metadata("units", units.name());
     dir.set_metadata("cases", cases.len());
     let done = AtomicUsize::new(0);
@@ -173,7 +234,7 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
         let case = &cases[k];
         // a panic in one case (a bug) is that case's error row, not the batch's end
         let row = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            run_case(case, &root, args, units, &command)
+            run_case(case, &root, &settings, &command)
         }))
         .unwrap_or_else(|p| BatchRow {
             status: "error".into(),
@@ -181,16 +242,7 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
             ..BatchRow::empty(case)
         });
         let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-        eprintln!(
-            "[{n}/{}] {} on {}: {}{}",
-            cases.len(),
-            case.model.display(),
-            case.scenario.path.display(),
-            row.status,
-            row.wall_time_s
-                .map(|w| format!(" ({:.0} ms)", 1e3 * w))
-                .unwrap_or_default()
-        );
+        eprintln!("{}", progress_line(n, cases.len(), case, &row));
         if let Ok(mut r) = rows.lock() {
             r[k] = Some(row);
         }
@@ -209,26 +261,7 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
             cases.len()
         )));
     }
-    let fu = units.label(dycurv_multibody::units::Quantity::Force);
-    let wu = units.label(dycurv_multibody::units::Quantity::WorkPerDistance);
-    dir.write_bytes(
-        "batch.csv",
-        "one row per case: status, settled, flanging force, L/V, derailment quotient, \
-         Prud'homme ratio, work, first flange contact",
-        csv_table(&rows, fu, wu).as_bytes(),
-    )?;
-    dir.write_json(
-        "batch.json",
-        "the batch table with its unit system",
-        &serde_json::json!({
-            "units": units.name(),
-            "force_unit": fu,
-            "work_unit": wu,
-            "cases": rows,
-        }),
-    )?;
-    let md = markdown(&rows, fu, wu);
-    dir.write_bytes("batch.md", "the batch table as Markdown", md.as_bytes())?;
+    let md = write_tables(&mut dir, &rows, units)?;
     print!("{md}");
     let failed = rows.iter().filter(|r| r.status != "ok").count();
     let p = dir.finish()?;
@@ -242,6 +275,49 @@ pub fn batch_main(args: &BatchArgs) -> Result<(), CliError> {
         });
     }
     Ok(())
+}
+
+/// `[n/total] MODEL on SCENARIO: STATUS (WALL ms)`, the line printed as a case ends.
+pub(crate) fn progress_line(n: usize, total: usize, case: &Case, row: &BatchRow) -> String {
+    format!(
+        "[{n}/{total}] {} on {}: {}{}",
+        case.model_label,
+        case.scenario.path.display(),
+        row.status,
+        row.wall_time_s
+            .map(|w| format!(" ({:.0} ms)", 1e3 * w))
+            .unwrap_or_default()
+    )
+}
+
+/// Writes `batch.csv` (and `batch.parquet` where the folder's formats ask), `batch.json` and
+/// `batch.md` of `rows` (values in `units`) into `dir`; returns the Markdown table.
+pub(crate) fn write_tables(
+    dir: &mut RunDir,
+    rows: &[BatchRow],
+    units: UnitSystem,
+) -> Result<String, CliError> {
+    let fu = units.label(dycurv_multibody::units::Quantity::Force);
+    let wu = units.label(dycurv_multibody::units::Quantity::WorkPerDistance);
+    dir.write_table(
+        "batch.csv",
+        "one row per case: status, settled, flanging force, L/V, derailment quotient, \
+         Prud'homme ratio, work, first flange contact",
+        &csv_table(rows, fu, wu),
+    )?;
+    dir.write_json(
+        "batch.json",
+        "the batch table with its unit system",
+        &serde_json::json!({
+            "units": units.name(),
+            "force_unit": fu,
+            "work_unit": wu,
+            "cases": rows,
+        }),
+    )?;
+    let md = markdown(rows, fu, wu);
+    dir.write_bytes("batch.md", "the batch table as Markdown", md.as_bytes())?;
+    Ok(md)
 }
 
 /// Bad input found in one batch case before anything ran: the case (its folder name, model,
@@ -294,11 +370,15 @@ fn case_error(
 /// contact modes, with the solver the case runs), `jobs` at a time, and drop it again. The
 /// first failing case in the batch's order is the error, naming the case; the cases after a
 /// failure are not built. A build takes a few milliseconds against the tens of a case's run.
-fn check_cases(cases: &[Case], args: &BatchArgs, jobs: usize) -> Result<(), CliError> {
+pub(crate) fn check_cases(
+    cases: &[Case],
+    solver: Option<crate::commands::SolverChoice>,
+    jobs: usize,
+) -> Result<(), CliError> {
     let errors: Mutex<Vec<(usize, CliError)>> = Mutex::new(Vec::new());
     in_parallel(cases.len(), jobs, |k| {
         let case = &cases[k];
-        let solver = choose_solver(&case.scenario, args.solver);
+        let solver = choose_solver(&case.scenario, solver);
         let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             super::prepare(&case.model, case.scenario.clone(), solver, None).map(drop)
         }))
@@ -333,7 +413,7 @@ fn check_cases(cases: &[Case], args: &BatchArgs, jobs: usize) -> Result<(), CliE
 
 /// `work(k)` for `k` in `0..n`, taken in order by `jobs` threads (at least one); `work`
 /// returning `false` stops every thread before its next index (those under way finish).
-fn in_parallel(n: usize, jobs: usize, work: impl Fn(usize) -> bool + Sync) {
+pub(crate) fn in_parallel(n: usize, jobs: usize, work: impl Fn(usize) -> bool + Sync) {
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     std::thread::scope(|scope| {
@@ -354,26 +434,45 @@ fn in_parallel(n: usize, jobs: usize, work: impl Fn(usize) -> bool + Sync) {
 }
 
 /// The message of a caught panic.
-fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     p.downcast_ref::<&str>()
         .map(|s| s.to_string())
         .or_else(|| p.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "unknown panic".into())
 }
 
-fn run_case(
+/// Runs `case` into `root/cases/<folder>` (as `dycurv run` would, with `settings`) and returns
+/// its row; never fails: whatever goes wrong is the row's status and message, and the case's
+/// folder is then marked `INCOMPLETE`.
+pub(crate) fn run_case(
     case: &Case,
     root: &Path,
-    args: &BatchArgs,
-    units: UnitSystem,
+    settings: &CaseSettings,
     command: &str,
 ) -> BatchRow {
+    run_case_recorded(case, root, settings, command, |_| Ok(()))
+}
+
+/// [`run_case`], handing the row to `record` before the case's folder is finished: a folder
+/// that looks complete (its manifest written) then always has its row recorded. A failure
+/// of `record` is the case's error (its folder then stays `INCOMPLETE`).
+pub(crate) fn run_case_recorded(
+    case: &Case,
+    root: &Path,
+    settings: &CaseSettings,
+    command: &str,
+    record: impl Fn(&BatchRow) -> Result<(), CliError>,
+) -> BatchRow {
+    let units = settings.units;
     let folder = format!("cases/{}", case.folder);
     let mut row = BatchRow::empty(case);
     // the case's folder first: a previous run's results there are cleared, and whatever goes
     // wrong below leaves it marked INCOMPLETE with the reason
     let mut rd = match RunDir::create(root.join(&folder), command) {
-        Ok(rd) => rd,
+        Ok(mut rd) => {
+            rd.set_formats(settings.formats);
+            rd
+        }
         Err(e) => {
             row.status = "error".into();
             row.message = CliError::from(e).report();
@@ -382,30 +481,24 @@ fn run_case(
     };
     let result = (|| -> Result<(), CliError> {
         let scn = case.scenario.clone();
-        let solver = choose_solver(&scn, args.solver);
-        let data = if args.rk4_step_auto && solver == crate::commands::SolverChoice::Rk4 {
+        let solver = choose_solver(&scn, settings.solver);
+        let data = if settings.rk4_step_auto && solver == crate::commands::SolverChoice::Rk4 {
             super::simulate_rk4_auto(&case.model, scn, None, |_, _| {})?
         } else {
             simulate(&case.model, scn, solver, None, None, None)?
         };
         row.solver = data.result.solver.to_string();
-        rd.set_metadata("model", case.model.display().to_string());
+        rd.set_metadata("model", case.model_label.clone());
         rd.set_metadata("scenario", case.scenario.path.display().to_string());
         rd.set_metadata("units", units.name());
         rd.set_metadata("solver", data.result.solver);
         super::overrides::record(&mut rd, &case.scenario.overrides);
-        let outputs = if args.summary_only {
+        let outputs = if settings.summary_only {
             summary::RunOutputs::SummaryOnly
         } else {
             summary::RunOutputs::Full
         };
-        let s = summary::write_outputs_as(
-            &data,
-            units,
-            &mut rd,
-            &case.model.display().to_string(),
-            outputs,
-        )?;
+        let s = summary::write_outputs_as(&data, units, &mut rd, &case.model_label, outputs)?;
         let f = &s.flanging_wheel.lateral_force;
         row.settled = s.steady_state["settled"].as_bool();
         row.force_steady = Some(f.steady_state);
@@ -441,6 +534,12 @@ fn run_case(
         row.status = "error".into();
         row.message = e.report();
     }
+    if let Err(e) = record(&row) {
+        row.status = "error".into();
+        row.message = e.report();
+        let _ = rd.fail(&row.message);
+        return row;
+    }
     let closed = if row.status == "ok" {
         rd.finish().map(|_| ())
     } else {
@@ -457,9 +556,9 @@ fn run_case(
 
 impl BatchRow {
     /// A row for `case` with no results yet (status `ok` until something fails).
-    fn empty(case: &Case) -> BatchRow {
+    pub(crate) fn empty(case: &Case) -> BatchRow {
         BatchRow {
-            model: case.model.display().to_string(),
+            model: case.model_label.clone(),
             scenario: case.scenario.path.display().to_string(),
             parameters: case.parameters(),
             solver: String::new(),

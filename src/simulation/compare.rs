@@ -978,7 +978,9 @@ pub fn compare_main(args: &CompareArgs) -> Result<(), CliError> {
     let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
     super::build_vehicle(&args.model, &scn, true)?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let formats = crate::commands::table_formats(&args.format)?;
     let mut dir = RunDir::create(&args.out, command)?;
+    dir.set_formats(formats);
     dir.set_metadata("model", args.model.display().to_string());
     dir.set_metadata("scenario", scn_path.display().to_string());
     dir.set_metadata("units", units.name());
@@ -1089,7 +1091,7 @@ fn compare_into(
     // --- comparison outputs
     let md = markdown(&rows, units);
     println!("\n{md}");
-    dir.write_with(
+    dir.write_table_with(
         "compare.csv",
         "per method: steps, function evaluations (Jacobian ones included), Jacobian evaluations, events, solver wall time, peak and RMS flanging-force errors relative to the reference",
         |p| write_compare_csv(p, &rows),
@@ -1329,7 +1331,7 @@ fn write_stiffness(
         "share".into(),
         "rk4_bound [s]".into(),
     ];
-    dir.write_with(
+    dir.write_table_with(
         "stiffness.csv",
         "largest-magnitude eigenvalues of the linearised car along the run, with mode and RK4 step bound",
         |p| {

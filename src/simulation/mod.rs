@@ -11,6 +11,7 @@ pub mod scenario;
 pub mod stability;
 pub mod steady;
 pub mod summary;
+pub mod sweep;
 
 use crate::commands::SolverChoice;
 use crate::error::CliError;

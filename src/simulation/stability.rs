@@ -648,7 +648,9 @@ pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
     }
 
     let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let formats = crate::commands::table_formats(&args.format)?;
     let mut dir = RunDir::create(&args.out, command)?;
+    dir.set_formats(formats);
     dir.set_metadata("model", args.model.display().to_string());
     super::overrides::record(&mut dir, &args.set);
     dir.set_metadata("units", units.name());

@@ -664,7 +664,9 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
         build_car(&def, &args.model, geometry, tangent, first.speed).map_err(input_err)?;
     }
     let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let formats = crate::commands::table_formats(&args.format)?;
     let mut dir = RunDir::create(&args.out, command)?;
+    dir.set_formats(formats);
     dir.set_metadata("model", args.model.display().to_string());
     super::overrides::record(&mut dir, &args.set);
     dir.set_metadata("units", units.name());
@@ -970,7 +972,7 @@ fn steady_into(
             }
         }
     }
-    dir.write_with(
+    dir.write_table_with(
         "steady.csv",
         "steady-state curving: one row per case of the sweep (status ok, or failed with the reason and the result columns empty)",
         |p| write_table(p, &table),

@@ -622,6 +622,41 @@ pub fn contact_geometry(
     })
 }
 
+/// Every file a vehicle file `path` (read as `def`) makes a run read: the vehicle file itself,
+/// then its contact-geometry source (a geometry spec and the wheel and rail profiles it names,
+/// or a functions file), in that order, without repeats; none beyond the vehicle file for a
+/// conical geometry. A batch plan hashes and copies exactly these.
+///
+/// # Errors
+/// The geometry spec cannot be read or names a profile that cannot (the error names the file).
+pub fn input_files(def: &VehicleDef, path: &FsPath) -> Result<Vec<PathBuf>, VehicleError> {
+    let base = path.parent().unwrap_or(FsPath::new("."));
+    let mut files = vec![path.to_path_buf()];
+    match &def.wheelset.contact.geometry {
+        GeometrySource::Spec(p) => {
+            let sp = base.join(p);
+            let spec = GeometrySpec::load(&sp).map_err(|e| VehicleError::Geometry {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
+            files.push(sp);
+            for f in [
+                spec.left.wheel_path,
+                spec.left.rail_path,
+                spec.right.wheel_path,
+                spec.right.rail_path,
+            ] {
+                if !files.contains(&f) {
+                    files.push(f);
+                }
+            }
+        }
+        GeometrySource::Functions(p) => files.push(base.join(p)),
+        GeometrySource::Conical { .. } => {}
+    }
+    Ok(files)
+}
+
 /// The contact geometries this process has built from files, so that a sweep or a batch,
 /// which builds the same car once per case (and once more in its up-front check), reads and
 /// tabulates a profile pair once. An entry is used only while every file it was built from
