@@ -133,7 +133,8 @@ done
 # the plan: 2 scenarios x 5 short runs, summary only
 batch_args=(models/conventional-new-aar.ron
     --scenarios models/scenarios/curve-entry-10deg.ron,models/scenarios/curve-entry-5deg.ron
-    --vary scenario.duration=0.2,0.3,0.4,0.5,0.6 --summary-only --jobs 1)
+    --vary scenario.duration=0.2,0.3,0.4,0.5,0.6 --vary scenario.steady_window=0.1
+    --summary-only --jobs 1)
 "$DYCURV" batch "${batch_args[@]}" --plan-only --out "$T/plan" >/dev/null 2>"$T/plan.log" \
     || fail "planning failed"
 "$DYCURV" batch "${batch_args[@]}" --out "$T/local" >/dev/null 2>"$T/local.log" \

@@ -3,7 +3,7 @@
 //! `dycurv batch` of the same cases; a shard killed part-way leaves no case folder that looks
 //! complete, and running it again completes only the missing cases; a changed input is
 //! refused; the Parquet tables read back equal the CSV ones. The cases are short runs
-//! (`scenario.duration` varied, `--summary-only`), so that each test takes a second or two.
+//! (`scenario.duration` varied, a 0.1 s steady window, `--summary-only`), so that each test takes a second or two.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -26,6 +26,8 @@ fn small_batch(out: &Path, extra: &[&str]) -> Vec<String> {
         "--summary-only",
         "--vary",
         "scenario.duration=0.2,0.25,0.3,0.35,0.4,0.45,0.5",
+        "--vary",
+        "scenario.steady_window=0.1",
         "--out",
         out.to_str().unwrap(),
     ]

@@ -58,9 +58,9 @@ use std::path::PathBuf;
 pub use history::{Column, TimeHistory};
 pub use plot::{Figure, Marker, Panel, Rgb, Series, Span};
 pub use progress::{Progress, ProgressMode};
-pub use run_dir::{FileRecord, RunDir, INCOMPLETE_MARKER, MANIFEST};
+pub use run_dir::{FileJob, FileRecord, FileWriter, RunDir, INCOMPLETE_MARKER, MANIFEST};
 pub use summary::{write_json_pretty, Summary};
-pub use tables::{parquet_name, TableFormats};
+pub use tables::{figure_jobs, parquet_name, TableFormats};
 
 /// Errors of the output layer.
 #[derive(Debug, thiserror::Error)]
@@ -166,10 +166,14 @@ pub(crate) fn format_number(v: f64) -> String {
     s
 }
 
-/// [`format_number`] appended to `out`, without a temporary string: the value is formatted
-/// once to 10 significant digits (`{:.9e}`) and that digit string laid out as the shortest
-/// form of the rounded value prints (the shortest digits that read back as the double nearest
-/// a 10-digit decimal are that decimal's own, trailing zeros dropped).
+/// [`format_number`] appended to `out`, without a temporary string. The shortest digits of
+/// `v` (`{:e}`, fast) are rounded to 10 significant digits as decimal text: the interval of
+/// reals that read back as `v` is about 1e-16 of `v` wide, 10-digit rounding boundaries are
+/// 1e-9 of it apart, so the shortest digits lie on the same side of the boundary as `v`
+/// itself, except when they are the boundary (11 digits ending in 5), where `v` is rounded
+/// exactly (`{:.9e}`) instead. The 10 digits are then laid out as the shortest form of the
+/// rounded value prints (the shortest digits that read back as the double nearest a 10-digit
+/// decimal are that decimal's own, trailing zeros dropped).
 pub(crate) fn push_number(out: &mut String, v: f64) {
     use std::fmt::Write;
     if v == 0.0 || !v.is_finite() {
@@ -182,23 +186,46 @@ pub(crate) fn push_number(out: &mut String, v: f64) {
         }
         return;
     }
-    let mut buf = StackStr::<32>::new();
-    let _ = write!(buf, "{v:.9e}");
-    let text = buf.as_str();
-    let (mantissa, exp) = text.split_once('e').unwrap_or((text, "0"));
-    let exp: i32 = exp.parse().unwrap_or(0);
-    let (negative, mantissa) = match mantissa.strip_prefix('-') {
-        Some(m) => (true, m),
-        None => (false, mantissa),
-    };
-    // the significant digits, trailing zeros dropped
-    let mut digits = StackStr::<16>::new();
-    for c in mantissa.bytes().filter(u8::is_ascii_digit) {
-        digits.push_byte(c);
+    let mut buf = StackStr::<40>::new();
+    let _ = write!(buf, "{:e}", v.abs());
+    let (mut digits, mut exp) = digits_of(buf.as_bytes());
+    if digits.len > 10 {
+        let tail = &digits.bytes[10..digits.len];
+        if tail == b"5" {
+            // exactly between two 10-digit values in its shortest form: round exactly
+            let mut exact = StackStr::<40>::new();
+            let _ = write!(exact, "{:.9e}", v.abs());
+            (digits, exp) = digits_of(exact.as_bytes());
+        } else {
+            let up = tail[0] >= b'5';
+            digits.len = 10;
+            if up {
+                let mut k = 10;
+                loop {
+                    if k == 0 {
+                        // 9.99...9 rounded up: 1 and one more in the exponent
+                        digits.bytes[0] = b'1';
+                        digits.len = 1;
+                        exp += 1;
+                        break;
+                    }
+                    k -= 1;
+                    if digits.bytes[k] == b'9' {
+                        digits.bytes[k] = b'0';
+                    } else {
+                        digits.bytes[k] += 1;
+                        break;
+                    }
+                }
+            }
+        }
     }
-    let d = digits.as_str().trim_end_matches('0');
-    let d = if d.is_empty() { "0" } else { d };
-    if negative {
+    while digits.len > 1 && digits.bytes[digits.len - 1] == b'0' {
+        digits.len -= 1;
+    }
+    let d = &digits.bytes[..digits.len];
+    let push = |out: &mut String, b: &[u8]| out.extend(b.iter().map(|&c| c as char));
+    if v < 0.0 {
         out.push('-');
     }
     if (-4..15).contains(&exp) {
@@ -208,26 +235,54 @@ pub(crate) fn push_number(out: &mut String, v: f64) {
             for _ in 0..(-exp - 1) {
                 out.push('0');
             }
-            out.push_str(d);
+            push(out, d);
         } else if n > exp + 1 {
             let split = (exp + 1) as usize;
-            out.push_str(&d[..split]);
+            push(out, &d[..split]);
             out.push('.');
-            out.push_str(&d[split..]);
+            push(out, &d[split..]);
         } else {
-            out.push_str(d);
+            push(out, d);
             for _ in 0..(exp + 1 - n) {
                 out.push('0');
             }
         }
     } else {
-        out.push_str(&d[..1]);
+        push(out, &d[..1]);
         if d.len() > 1 {
             out.push('.');
-            out.push_str(&d[1..]);
+            push(out, &d[1..]);
         }
         let _ = write!(out, "e{exp}");
     }
+}
+
+/// The significant digits and the decimal exponent of a number printed as `D.DDDDeX`.
+fn digits_of(text: &[u8]) -> (StackStr<40>, i32) {
+    let mut digits = StackStr::<40>::new();
+    let mut exp = 0_i32;
+    let mut k = 0;
+    while k < text.len() {
+        let c = text[k];
+        if c == b'e' {
+            let (neg, rest) = match text.get(k + 1) {
+                Some(b'-') => (true, &text[k + 2..]),
+                _ => (false, &text[k + 1..]),
+            };
+            for &e in rest {
+                exp = exp * 10 + i32::from(e - b'0');
+            }
+            if neg {
+                exp = -exp;
+            }
+            break;
+        }
+        if c.is_ascii_digit() {
+            digits.push_byte(c);
+        }
+        k += 1;
+    }
+    (digits, exp)
 }
 
 /// A fixed-capacity ASCII string on the stack, for formatting a number without allocating.
@@ -249,8 +304,8 @@ impl<const N: usize> StackStr<N> {
             self.len += 1;
         }
     }
-    fn as_str(&self) -> &str {
-        std::str::from_utf8(&self.bytes[..self.len]).unwrap_or("")
+    fn as_bytes(&self) -> &[u8] {
+        &self.bytes[..self.len]
     }
 }
 

@@ -10,7 +10,10 @@ use serde::{Deserialize, Serialize};
 
 use super::{Figure, OutputError, TimeHistory};
 
+mod parallel;
 mod reopen;
+
+pub use parallel::{FileJob, FileWriter};
 
 /// Name of the manifest written by [`RunDir::finish`]; it exists only in a complete run.
 pub const MANIFEST: &str = "manifest.json";

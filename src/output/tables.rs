@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{parquet, OutputError, RunDir, TimeHistory};
+use super::{parquet, Figure, FileJob, OutputError, RunDir, TimeHistory};
 
 /// The formats an output folder writes its tables in (at least one).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -151,6 +151,52 @@ impl RunDir {
         }
         first.ok_or_else(|| OutputError::Data("no table format chosen".into()))
     }
+}
+
+impl RunDir {
+    /// The files [`RunDir::write_csv`] would write for `history` (`name` as CSV and/or its
+    /// Parquet twin, as the folder's formats ask), as jobs for [`RunDir::write_all`].
+    pub fn history_jobs<'a>(
+        &self,
+        name: &str,
+        description: &str,
+        history: &'a TimeHistory,
+    ) -> Vec<FileJob<'a>> {
+        let formats = self.formats();
+        let mut jobs = Vec::new();
+        if formats.csv {
+            jobs.push(FileJob {
+                name: name.to_string(),
+                description: description.to_string(),
+                write: Box::new(move |p: &Path| history.write_csv_file(p)),
+            });
+        }
+        if formats.parquet {
+            jobs.push(FileJob {
+                name: parquet_name(name),
+                description: description.to_string(),
+                write: Box::new(move |p: &Path| parquet::write_history(history, p)),
+            });
+        }
+        jobs
+    }
+}
+
+/// The files [`RunDir::write_figure`] writes for `figure` (`STEM.png`, `STEM.svg`), as jobs
+/// for [`RunDir::write_all`].
+pub fn figure_jobs<'a>(stem: &str, description: &str, figure: &'a Figure) -> Vec<FileJob<'a>> {
+    vec![
+        FileJob {
+            name: format!("{stem}.png"),
+            description: description.to_string(),
+            write: Box::new(move |p: &Path| figure.render_png(p)),
+        },
+        FileJob {
+            name: format!("{stem}.svg"),
+            description: description.to_string(),
+            write: Box::new(move |p: &Path| figure.render_svg(p)),
+        },
+    ]
 }
 
 #[cfg(test)]

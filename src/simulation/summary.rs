@@ -565,13 +565,8 @@ pub fn write_outputs_as(
         row.extend(work_groups.iter().map(|g| group_sum(g, &run.channels[i])));
         hist.push_row(&row).map_err(CliError::Output)?;
     }
-    dir.write_csv(
-        "history.csv",
-        "time histories: every state, every wheel's forces, mode and contact work, and the \
-         contact work of each truck and of the vehicle",
-        &hist,
-    )?;
-    dir.write_json("summary.json", "curving summary", &summary)?;
+    // the figures are drawn, and every file written, in parallel at the end
+    let mut figures: Vec<(&str, &str, Figure)> = Vec::new();
     // plots
     let spans = section_spans(run);
     let lu = units.label(Quantity::SmallLength);
@@ -664,16 +659,16 @@ pub fn write_outputs_as(
             fig2 = fig2.marker(x, label);
         }
     }
-    dir.write_figure(
+    figures.push((
         "excursions",
         "wheelset excursions and angles of attack",
-        &fig1,
-    )?;
-    dir.write_figure(
+        fig1,
+    ));
+    figures.push((
         "flanging_force_and_work",
         "flanging wheel force and contact work",
-        &fig2,
-    )?;
+        fig2,
+    ));
     // running safety: each wheelset's outer-wheel L/V against its Nadal limit, and its inner
     // wheel's vertical force (the unloading side in a curve at cant deficiency)
     let inner_side = if outer > 0.0 { "right" } else { "left" };
@@ -701,11 +696,11 @@ pub fn write_outputs_as(
     for (a, b, l) in &spans {
         fig3 = fig3.span(*a, *b, l.clone());
     }
-    dir.write_figure(
+    figures.push((
         "running_safety",
         "outer-wheel L/V against Nadal's limit, inner-wheel vertical force",
-        &fig3,
-    )?;
+        fig3,
+    ));
     // the centre plates' torques, where the car has friction there (banded or stick-slip)
     let plates: Vec<(String, usize)> = run
         .channel_names
@@ -732,12 +727,28 @@ pub fn write_outputs_as(
         for (a, b, l) in &spans {
             fig4 = fig4.span(*a, *b, l.clone());
         }
-        dir.write_figure(
+        figures.push((
             "centre_plate",
             "centre-plate friction torque of each truck",
-            &fig4,
-        )?;
+            fig4,
+        ));
     }
+    let mut jobs = dir.history_jobs(
+        "history.csv",
+        "time histories: every state, every wheel's forces, mode and contact work, and the \
+         contact work of each truck and of the vehicle",
+        &hist,
+    );
+    let summary_ref = &summary;
+    jobs.push(crate::output::FileJob {
+        name: "summary.json".into(),
+        description: "curving summary".into(),
+        write: Box::new(move |p| crate::output::write_json_pretty(p, summary_ref)),
+    });
+    for (stem, description, fig) in &figures {
+        jobs.extend(crate::output::figure_jobs(stem, description, fig));
+    }
+    dir.write_all(jobs)?;
     Ok(summary)
 }
 
