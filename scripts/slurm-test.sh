@@ -10,6 +10,11 @@
 # without root it prints why it skips and exits 0. Uses the dycurv binary $DYCURV, else builds
 # the test profile's (target/debug/dycurv, as `cargo test` does).
 # Prints one line: "slurm test: ok ..." or "slurm test: skipped: ...".
+#
+# For a measurement, SLURM_TEST_VARY (extra `--vary` arguments, e.g. 100 x 100 values for
+# 10 000 cases), SLURM_TEST_SHARDS (default 3) and SLURM_TEST_TIMEOUT (s, default 110) change
+# the plan; the line then gives the wall times of the local batch, the planning and the Slurm
+# run (submission to the merge job's end) of the same cases.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -17,7 +22,8 @@ if [ "$(id -u)" -ne 0 ]; then
     echo "slurm test: skipped: not root (it installs slurm-wlm and munge and runs slurmd)"
     exit 0
 fi
-deadline=$((SECONDS + 110))
+deadline=$((SECONDS + ${SLURM_TEST_TIMEOUT:-110}))
+shards="${SLURM_TEST_SHARDS:-3}"
 
 if ! command -v slurmctld >/dev/null 2>&1 || ! command -v slurmd >/dev/null 2>&1 \
     || ! command -v sbatch >/dev/null 2>&1 || ! command -v munged >/dev/null 2>&1; then
@@ -131,15 +137,20 @@ until sinfo -h -N -o '%T' 2>/dev/null | grep -qE '^idle'; do
 done
 
 # the plan: 2 scenarios x 5 short runs, summary only
+# shellcheck disable=SC2206  # SLURM_TEST_VARY is split into words on purpose
 batch_args=(models/conventional-new-aar.ron
     --scenarios models/scenarios/curve-entry-10deg.ron,models/scenarios/curve-entry-5deg.ron
     --vary scenario.duration=0.2,0.3,0.4,0.5,0.6 --vary scenario.steady_window=0.1
-    --summary-only --jobs 1)
-"$DYCURV" batch "${batch_args[@]}" --plan-only --out "$T/plan" >/dev/null 2>"$T/plan.log" \
-    || fail "planning failed"
+    ${SLURM_TEST_VARY:-} --summary-only)
+now() { date +%s.%N; }
+t0="$(now)"
 "$DYCURV" batch "${batch_args[@]}" --out "$T/local" >/dev/null 2>"$T/local.log" \
     || fail "the local batch failed"
-CI=true "$DYCURV" batch slurm "$T/plan" --shards 3 --cpus-per-task 1 --time 00:05:00 \
+t1="$(now)"
+"$DYCURV" batch "${batch_args[@]}" --plan-only --out "$T/plan" >/dev/null 2>"$T/plan.log" \
+    || fail "planning failed"
+t2="$(now)"
+CI=true "$DYCURV" batch slurm "$T/plan" --shards "$shards" --cpus-per-task 1 --time 00:30:00 \
     --partition test --submit >"$T/submit.log" 2>&1 || fail "dycurv batch slurm --submit: $(cat "$T/submit.log")"
 array="$(awk '/^array job/ {print $3}' "$T/submit.log")"
 merge="$(awk '/^merge job/ {print $3}' "$T/submit.log")"
@@ -152,10 +163,11 @@ until [ "$(state "$merge")" = COMPLETED ]; do
         FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY) fail "the merge job ended $(state "$merge")" ;;
     esac
     [ "$SECONDS" -lt "$deadline" ] || fail "the jobs did not finish in time (merge: $(state "$merge"))"
-    sleep 0.5
+    sleep 0.2
 done
+t3="$(now)"
 tasks="$(scontrol show job "$array" | grep -c 'JobState=COMPLETED' || true)"
-[ "$tasks" = 3 ] || fail "$tasks of 3 array tasks completed"
+[ "$tasks" = "$shards" ] || fail "$tasks of $shards array tasks completed"
 
 # the merged tables equal the local batch's, apart from the wall times
 for f in batch.md; do
@@ -165,4 +177,6 @@ diff <(grep -v '"wall_time_s"' "$T/plan/batch.json") <(grep -v '"wall_time_s"' "
     >/dev/null || fail "batch.json differs from the local batch's"
 [ -f "$T/plan/manifest.json" ] && [ ! -e "$T/plan/INCOMPLETE" ] || fail "the merged folder is not complete"
 cases="$(grep -c '"folder"' "$T/plan/batch.json")"
-echo "slurm test: ok: $cases cases in a 3-task array and a merge job after it (jobs $array, $merge) equal a local batch, in $SECONDS s"
+times="$(awk -v a="$t0" -v b="$t1" -v c="$t2" -v d="$t3" 'BEGIN {
+    printf "local batch %.2f s, plan %.2f s, Slurm array and merge %.2f s", b - a, c - b, d - c }')"
+echo "slurm test: ok: $cases cases in a $shards-task array and a merge job after it (jobs $array, $merge) equal a local batch ($times), in $SECONDS s"
