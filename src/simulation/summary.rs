@@ -743,7 +743,9 @@ pub fn write_outputs_as(
     jobs.push(crate::output::FileJob {
         name: "summary.json".into(),
         description: "curving summary".into(),
-        write: Box::new(move |p| crate::output::write_json_pretty(p, summary_ref)),
+        write: Box::new(move |p: &std::path::Path| {
+            crate::output::write_json_pretty(p, summary_ref)
+        }),
     });
     for (stem, description, fig) in &figures {
         jobs.extend(crate::output::figure_jobs(stem, description, fig));

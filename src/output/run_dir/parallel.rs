@@ -86,8 +86,8 @@ impl RunDir {
         for (((name, description), (target, tmp)), r) in meta.into_iter().zip(targets).zip(results)
         {
             let r = r.unwrap_or_else(|| Err(OutputError::Data(format!("{name} was not written"))));
-            match (&first_error, r) {
-                (None, Ok(())) => {
+            match (first_error.is_some(), r) {
+                (false, Ok(())) => {
                     let bytes = fs::metadata(&tmp)
                         .map_err(|e| OutputError::io("inspect", &tmp, e))?
                         .len();
@@ -99,11 +99,11 @@ impl RunDir {
                     });
                     paths.push(target);
                 }
-                (None, Err(e)) => {
+                (false, Err(e)) => {
                     let _ = fs::remove_file(&tmp);
                     first_error = Some(e);
                 }
-                (Some(_), _) => {
+                (true, _) => {
                     let _ = fs::remove_file(&tmp);
                 }
             }
