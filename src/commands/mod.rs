@@ -624,7 +624,8 @@ pub struct BatchArgs {
     /// Unit system of the results; default: that of the first model file.
     #[arg(long, value_enum)]
     pub units: Option<UnitsArg>,
-    /// Cases run at the same time (threads); default: the number of CPUs.
+    /// Cases run at the same time (threads); default: the CPUs Slurm gave the task
+    /// (`SLURM_CPUS_PER_TASK`), else the number of CPUs.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(usize))]
     pub jobs: Option<usize>,
     /// Write only each case's `summary.json` (and its manifest), not its `history.csv` and
