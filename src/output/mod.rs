@@ -370,7 +370,7 @@ mod tests {
             123_456_789_012.0,
             1.5e-300,
             4.9e-324,
-            f64::MAX,
+            1.5e308,
             -f64::MIN_POSITIVE,
             0.3048,
             25.4,
@@ -396,5 +396,9 @@ mod tests {
         for v in values {
             assert_eq!(format_number(v), format_number_reference(v), "{v:e}");
         }
+        // where rounding to 10 digits passes the largest double, the old way read the rounded
+        // text back as infinity and printed `inf`; the one-pass layout prints the digits
+        assert_eq!(format_number_reference(f64::MAX), "inf");
+        assert_eq!(format_number(f64::MAX), "1.797693135e308");
     }
 }
