@@ -5,8 +5,7 @@
 //! A time history's columns are `Float64` in the column's display unit at full double
 //! precision (the CSV rounds to 10 significant digits); a table given as CSV text has, per
 //! column, `Int64`, `Float64` or `Boolean` where every non-empty cell reads as one (an empty
-//! cell is then a null; `Int64` only in a column without a unit), else `Utf8` (an empty cell an empty text). Snappy-compressed; a history's varying columns
-//! in the BYTE_STREAM_SPLIT encoding (dictionary encoding for the near-constant ones).
+//! cell is then a null; `Int64` only in a column without a unit), else `Utf8` (an empty cell an empty text). Snappy-compressed.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -18,7 +17,7 @@ use arrow_array::{
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ArrowWriter;
-use parquet::basic::{Compression, Encoding};
+use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
 
 use super::{OutputError, TimeHistory};
@@ -42,26 +41,16 @@ fn field(name: &str, unit: &str, ty: DataType, nullable: bool) -> Field {
     }
 }
 
-fn write_batch(
-    path: &Path,
-    schema: Schema,
-    columns: Vec<ArrayRef>,
-    floats_split: bool,
-) -> Result<(), OutputError> {
+fn write_batch(path: &Path, schema: Schema, columns: Vec<ArrayRef>) -> Result<(), OutputError> {
     let schema = Arc::new(schema.with_metadata(HashMap::from([(
         "dycurv.version".to_string(),
         env!("CARGO_PKG_VERSION").to_string(),
     )])));
     let batch = RecordBatch::try_new(schema.clone(), columns).map_err(|e| perr(path, e))?;
     let file = std::fs::File::create(path).map_err(|e| OutputError::io("create", path, e))?;
-    let mut props = WriterProperties::builder().set_compression(Compression::SNAPPY);
-    if floats_split {
-        // a history's columns are smooth doubles: where a column's dictionary grows too
-        // large (anything but a near-constant column), its bytes are split into streams of
-        // like significance (BYTE_STREAM_SPLIT), which Snappy then compresses far better
-        props = props.set_encoding(Encoding::BYTE_STREAM_SPLIT);
-    }
-    let props = props.build();
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .build();
     let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| perr(path, e))?;
     w.write(&batch).map_err(|e| perr(path, e))?;
     let file = w.into_inner().map_err(|e| perr(path, e))?;
@@ -88,7 +77,7 @@ pub fn write_history(history: &TimeHistory, path: &Path) -> Result<(), OutputErr
             .collect();
         arrays.push(Arc::new(Float64Array::from(values)));
     }
-    write_batch(path, Schema::new(fields), arrays, true)
+    write_batch(path, Schema::new(fields), arrays)
 }
 
 /// Splits a CSV header cell `name [unit]` into name and unit (empty without a unit).
@@ -146,7 +135,7 @@ pub fn write_csv_text(csv_text: &str, path: &Path) -> Result<(), OutputError> {
         fields.push(field(name, unit, ty, array.null_count() > 0 || !any));
         arrays.push(array);
     }
-    write_batch(path, Schema::new(fields), arrays, false)
+    write_batch(path, Schema::new(fields), arrays)
 }
 
 /// The values of one column read back from a Parquet table.
