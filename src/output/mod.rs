@@ -14,6 +14,8 @@
 //! - [`Figure`]: one or more vertically stacked [`Panel`]s with line series, a legend,
 //!   vertical [`Marker`]s and shaded [`Span`]s (track sections), rendered to PNG and SVG from
 //!   the same description with an embedded font (no fontconfig needed).
+//! - [`TableFormats`]: tables as CSV and/or Apache Parquet ([`parquet`]: typed columns, the
+//!   unit in each column's metadata), chosen per folder with [`RunDir::set_formats`].
 //! - [`Progress`]: a progress bar on stderr for long runs, or a line every 10 % when stderr is
 //!   not a terminal or `CI` is set.
 //!
@@ -44,18 +46,21 @@
 //! ```
 
 mod history;
+pub mod parquet;
 mod plot;
 mod progress;
 mod run_dir;
 mod summary;
+mod tables;
 
 use std::path::PathBuf;
 
 pub use history::{Column, TimeHistory};
 pub use plot::{Figure, Marker, Panel, Rgb, Series, Span};
 pub use progress::{Progress, ProgressMode};
-pub use run_dir::{FileRecord, RunDir, INCOMPLETE_MARKER, MANIFEST};
+pub use run_dir::{FileJob, FileRecord, FileWriter, RunDir, INCOMPLETE_MARKER, MANIFEST};
 pub use summary::{write_json_pretty, Summary};
+pub use tables::{figure_jobs, parquet_name, TableFormats};
 
 /// Errors of the output layer.
 #[derive(Debug, thiserror::Error)]
@@ -156,6 +161,169 @@ impl OutputError {
 /// (e.g. `1.0999999999999999` from mm → m → mm); 10 digits are far beyond the accuracy of
 /// any result.
 pub(crate) fn format_number(v: f64) -> String {
+    let mut s = String::with_capacity(24);
+    push_number(&mut s, v);
+    s
+}
+
+/// [`format_number`] appended to `out`, without a temporary string. The shortest digits of
+/// `v` (`{:e}`, fast) are rounded to 10 significant digits as decimal text: the interval of
+/// reals that read back as `v` is about 1e-16 of `v` wide, 10-digit rounding boundaries are
+/// 1e-9 of it apart, so the shortest digits lie on the same side of the boundary as `v`
+/// itself, except when they are the boundary (11 digits ending in 5), where `v` is rounded
+/// exactly (`{:.9e}`) instead. The 10 digits are then laid out as the shortest form of the
+/// rounded value prints (the shortest digits that read back as the double nearest a 10-digit
+/// decimal are that decimal's own, trailing zeros dropped).
+pub(crate) fn push_number(out: &mut String, v: f64) {
+    use std::fmt::Write;
+    if v == 0.0 || !v.is_finite() {
+        // a zero of either sign is "0"; a value that is not finite never reaches a result
+        // file (the tables refuse it), but is printed as Rust prints it
+        if v == 0.0 {
+            out.push('0');
+        } else {
+            let _ = write!(out, "{v}");
+        }
+        return;
+    }
+    let mut buf = StackStr::<40>::new();
+    let _ = write!(buf, "{:e}", v.abs());
+    let (mut digits, mut exp) = digits_of(buf.as_bytes());
+    if digits.len > 10 {
+        let tail = &digits.bytes[10..digits.len];
+        if tail == b"5" {
+            // exactly between two 10-digit values in its shortest form: round exactly
+            let mut exact = StackStr::<40>::new();
+            let _ = write!(exact, "{:.9e}", v.abs());
+            (digits, exp) = digits_of(exact.as_bytes());
+        } else {
+            let up = tail[0] >= b'5';
+            digits.len = 10;
+            if up {
+                let mut k = 10;
+                loop {
+                    if k == 0 {
+                        // 9.99...9 rounded up: 1 and one more in the exponent
+                        digits.bytes[0] = b'1';
+                        digits.len = 1;
+                        exp += 1;
+                        break;
+                    }
+                    k -= 1;
+                    if digits.bytes[k] == b'9' {
+                        digits.bytes[k] = b'0';
+                    } else {
+                        digits.bytes[k] += 1;
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    while digits.len > 1 && digits.bytes[digits.len - 1] == b'0' {
+        digits.len -= 1;
+    }
+    let d = &digits.bytes[..digits.len];
+    let push = |out: &mut String, b: &[u8]| out.extend(b.iter().map(|&c| c as char));
+    if v < 0.0 {
+        out.push('-');
+    }
+    if (-4..15).contains(&exp) {
+        let n = d.len() as i32;
+        if exp < 0 {
+            out.push_str("0.");
+            for _ in 0..(-exp - 1) {
+                out.push('0');
+            }
+            push(out, d);
+        } else if n > exp + 1 {
+            let split = (exp + 1) as usize;
+            push(out, &d[..split]);
+            out.push('.');
+            push(out, &d[split..]);
+        } else {
+            push(out, d);
+            for _ in 0..(exp + 1 - n) {
+                out.push('0');
+            }
+        }
+    } else {
+        push(out, &d[..1]);
+        if d.len() > 1 {
+            out.push('.');
+            push(out, &d[1..]);
+        }
+        let _ = write!(out, "e{exp}");
+    }
+}
+
+/// The significant digits and the decimal exponent of a number printed as `D.DDDDeX`.
+fn digits_of(text: &[u8]) -> (StackStr<40>, i32) {
+    let mut digits = StackStr::<40>::new();
+    let mut exp = 0_i32;
+    let mut k = 0;
+    while k < text.len() {
+        let c = text[k];
+        if c == b'e' {
+            let (neg, rest) = match text.get(k + 1) {
+                Some(b'-') => (true, &text[k + 2..]),
+                _ => (false, &text[k + 1..]),
+            };
+            for &e in rest {
+                exp = exp * 10 + i32::from(e - b'0');
+            }
+            if neg {
+                exp = -exp;
+            }
+            break;
+        }
+        if c.is_ascii_digit() {
+            digits.push_byte(c);
+        }
+        k += 1;
+    }
+    (digits, exp)
+}
+
+/// A fixed-capacity ASCII string on the stack, for formatting a number without allocating.
+struct StackStr<const N: usize> {
+    bytes: [u8; N],
+    len: usize,
+}
+
+impl<const N: usize> StackStr<N> {
+    fn new() -> Self {
+        StackStr {
+            bytes: [0; N],
+            len: 0,
+        }
+    }
+    fn push_byte(&mut self, b: u8) {
+        if self.len < N {
+            self.bytes[self.len] = b;
+            self.len += 1;
+        }
+    }
+    fn as_bytes(&self) -> &[u8] {
+        &self.bytes[..self.len]
+    }
+}
+
+impl<const N: usize> std::fmt::Write for StackStr<N> {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        if self.len + s.len() > N {
+            return Err(std::fmt::Error);
+        }
+        self.bytes[self.len..self.len + s.len()].copy_from_slice(s.as_bytes());
+        self.len += s.len();
+        Ok(())
+    }
+}
+
+/// The formatting [`format_number`] had before [`push_number`]: format, read back, format
+/// again; kept for the test that the two agree.
+#[cfg(test)]
+fn format_number_reference(v: f64) -> String {
     if v == 0.0 {
         return "0".to_string();
     }
@@ -170,7 +338,7 @@ pub(crate) fn format_number(v: f64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::format_number;
+    use super::{format_number, format_number_reference};
 
     #[test]
     fn numbers_round_trip_at_ten_digits() {
@@ -183,5 +351,54 @@ mod tests {
             let back: f64 = format_number(v).parse().unwrap();
             assert!(((back - v) / v).abs() < 1e-9, "{v}");
         }
+    }
+
+    /// The one-pass layout prints what formatting, reading back and formatting again printed,
+    /// over values of every magnitude and sign, the range limits and roundings that carry
+    /// into a new digit (9.9999999996 -> 10).
+    #[test]
+    fn one_pass_layout_equals_the_reference() {
+        let mut values = vec![
+            1e-4,
+            9.9999999996e-5,
+            1e15,
+            9.99999999996e14,
+            0.1,
+            1.0,
+            10.0,
+            9.9999999996,
+            123_456_789_012.0,
+            1.5e-300,
+            4.9e-324,
+            1.5e308,
+            -f64::MIN_POSITIVE,
+            0.3048,
+            25.4,
+            1.0 / 3.0,
+            -2.0 / 3.0,
+            100.0,
+            1e7,
+            12_345.678_9,
+        ];
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..20_000 {
+            // a xorshift walk over the bit patterns of finite doubles
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let v = f64::from_bits(x);
+            if v.is_finite() {
+                values.push(v);
+            }
+            let e = ((x >> 11) % 40) as i32 - 20;
+            values.push(((x % 2_000_001) as f64 - 1e6) * 10f64.powi(e));
+        }
+        for v in values {
+            assert_eq!(format_number(v), format_number_reference(v), "{v:e}");
+        }
+        // where rounding to 10 digits passes the largest double, the old way read the rounded
+        // text back as infinity and printed `inf`; the one-pass layout prints the digits
+        assert_eq!(format_number_reference(f64::MAX), "inf");
+        assert_eq!(format_number(f64::MAX), "1.797693135e308");
     }
 }
