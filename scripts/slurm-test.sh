@@ -12,7 +12,7 @@
 # Prints one line: "slurm test: ok ..." or "slurm test: skipped: ...".
 #
 # For a measurement, SLURM_TEST_VARY (extra `--vary` arguments, e.g. 100 x 100 values for
-# 10 000 cases), SLURM_TEST_SHARDS (default 3) and SLURM_TEST_TIMEOUT (s, default 110) change
+# 10 000 cases), SLURM_TEST_SHARDS (default 3) and SLURM_TEST_TIMEOUT (s, default 180, counted after the install and the build) change
 # the plan; the line then gives the wall times of the local batch, the planning and the Slurm
 # run (submission to the merge job's end) of the same cases.
 set -euo pipefail
@@ -22,7 +22,6 @@ if [ "$(id -u)" -ne 0 ]; then
     echo "slurm test: skipped: not root (it installs slurm-wlm and munge and runs slurmd)"
     exit 0
 fi
-deadline=$((SECONDS + ${SLURM_TEST_TIMEOUT:-110}))
 shards="${SLURM_TEST_SHARDS:-3}"
 
 if ! command -v slurmctld >/dev/null 2>&1 || ! command -v slurmd >/dev/null 2>&1 \
@@ -53,6 +52,8 @@ if [ -z "${DYCURV:-}" ]; then
     cargo build --quiet --profile test --bin dycurv
     DYCURV="$PWD/target/debug/dycurv"
 fi
+# the time limit counts from here: the package install and the build above take what they take
+deadline=$((SECONDS + ${SLURM_TEST_TIMEOUT:-180}))
 
 T="$(mktemp -d /tmp/dycurv-slurm-test.XXXXXX)"
 pids=()
