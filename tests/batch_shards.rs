@@ -227,9 +227,19 @@ fn a_killed_shard_resumes_where_it_stopped() {
                 "{name} looks complete without its row"
             );
         } else {
+            // marked, or killed at the instant its folder was made, before the marker was in
+            // place: then it holds nothing but (at most) the marker being written, under its
+            // temporary name, and no result that could look complete
+            let held: Vec<String> = std::fs::read_dir(&p)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
             assert!(
-                p.join("INCOMPLETE").is_file(),
-                "{name}: neither complete nor marked"
+                p.join("INCOMPLETE").is_file()
+                    || held
+                        .iter()
+                        .all(|f| f.starts_with(".partial-") && f.ends_with("INCOMPLETE")),
+                "{name}: neither complete nor marked, holding {held:?}"
             );
         }
     }
