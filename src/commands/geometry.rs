@@ -44,7 +44,7 @@ pub fn main(args: &GeometryArgs) -> Result<(), CliError> {
         None => table.display_unit,
     };
 
-    let formats = crate::commands::table_formats(&args.format)?;
+    let formats = args.format.formats()?;
     let mut dir = RunDir::create(&args.out, command_line())?;
     dir.set_formats(formats);
     dir.set_metadata("spec", args.spec.display().to_string());

@@ -82,6 +82,30 @@ pub enum TableFormatArg {
     Parquet,
 }
 
+/// The `--format` option of every subcommand that writes tables.
+#[derive(Debug, Clone, Args)]
+pub struct FormatArgs {
+    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
+    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
+    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
+    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "csv",
+        value_name = "LIST"
+    )]
+    pub format: Vec<TableFormatArg>,
+}
+
+impl FormatArgs {
+    /// The table formats the `--format` list names.
+    pub fn formats(&self) -> Result<crate::output::TableFormats, CliError> {
+        table_formats(&self.format)
+    }
+}
+
 /// The table formats a `--format` list names.
 pub fn table_formats(list: &[TableFormatArg]) -> Result<crate::output::TableFormats, CliError> {
     let names: Vec<&str> = list
@@ -321,18 +345,9 @@ pub struct RunArgs {
     /// state.
     #[arg(long)]
     pub rk4_step_auto: bool,
-    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
-    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
-    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
-    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
-    #[arg(
-        long,
-        value_enum,
-        value_delimiter = ',',
-        default_value = "csv",
-        value_name = "LIST"
-    )]
-    pub format: Vec<TableFormatArg>,
+    /// Table formats (`--format`).
+    #[command(flatten)]
+    pub format: FormatArgs,
     /// Change one value of the vehicle definition for this run, `PATH=VALUE` (repeatable):
     /// `PATH` is the field's dotted path as `models/README.md` names it, through enums and by
     /// list index or name (`truck.primary.kx`, `wheelset.contact.mu_flange`,
@@ -416,18 +431,9 @@ pub struct CompareArgs {
         allow_negative_numbers = true
     )]
     pub reference_rtol: f64,
-    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
-    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
-    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
-    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
-    #[arg(
-        long,
-        value_enum,
-        value_delimiter = ',',
-        default_value = "csv",
-        value_name = "LIST"
-    )]
-    pub format: Vec<TableFormatArg>,
+    /// Table formats (`--format`).
+    #[command(flatten)]
+    pub format: FormatArgs,
     /// Change one value of the model or scenario, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`; every solver runs with it.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
@@ -505,18 +511,9 @@ pub struct SteadyArgs {
     /// Centre-plate (secondary yaw) torque: `zero` or `breakaway` (`T_o` acting).
     #[arg(long, value_enum, default_value = "zero")]
     pub centre_plate: CentrePlateArg,
-    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
-    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
-    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
-    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
-    #[arg(
-        long,
-        value_enum,
-        value_delimiter = ',',
-        default_value = "csv",
-        value_name = "LIST"
-    )]
-    pub format: Vec<TableFormatArg>,
+    /// Table formats (`--format`).
+    #[command(flatten)]
+    pub format: FormatArgs,
     /// Change one value of the vehicle definition, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
@@ -563,18 +560,9 @@ pub struct StabilityArgs {
         allow_hyphen_values = true
     )]
     pub deceleration: Option<Measure>,
-    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
-    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
-    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
-    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
-    #[arg(
-        long,
-        value_enum,
-        value_delimiter = ',',
-        default_value = "csv",
-        value_name = "LIST"
-    )]
-    pub format: Vec<TableFormatArg>,
+    /// Table formats (`--format`).
+    #[command(flatten)]
+    pub format: FormatArgs,
     /// Change one value of the vehicle definition, `PATH=VALUE` (repeatable), as for
     /// `dycurv run --set`.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
@@ -593,18 +581,9 @@ pub struct GeometryArgs {
     /// `display_unit`. Angles are always in rad in the CSV (degrees in the plots).
     #[arg(long, value_enum)]
     pub units: Option<UnitsArg>,
-    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
-    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
-    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
-    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
-    #[arg(
-        long,
-        value_enum,
-        value_delimiter = ',',
-        default_value = "csv",
-        value_name = "LIST"
-    )]
-    pub format: Vec<TableFormatArg>,
+    /// Table formats (`--format`).
+    #[command(flatten)]
+    pub format: FormatArgs,
 }
 
 /// Arguments of `dycurv track`: a scenario's track as a table and plots.
@@ -622,18 +601,9 @@ pub struct TrackArgs {
     /// length unit of the chosen system (1 ft or 1 m).
     #[arg(long, value_name = "LENGTH", allow_hyphen_values = true)]
     pub step: Option<Measure>,
-    /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
-    /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
-    /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the
-    /// folder is written in each format (`NAME.csv`, `NAME.parquet`).
-    #[arg(
-        long,
-        value_enum,
-        value_delimiter = ',',
-        default_value = "csv",
-        value_name = "LIST"
-    )]
-    pub format: Vec<TableFormatArg>,
+    /// Table formats (`--format`).
+    #[command(flatten)]
+    pub format: FormatArgs,
 }
 
 /// Arguments of `dycurv batch`: every model on every scenario.
@@ -679,6 +649,9 @@ pub struct BatchArgs {
     /// (9 cases per model and scenario).
     #[arg(long, value_name = "PATH=V1,V2,...", value_parser = crate::simulation::overrides::parse_variation)]
     pub vary: Vec<crate::simulation::overrides::Variation>,
+    // not a flattened `FormatArgs`: `dycurv batch` holds these arguments as an optional
+    // flattened group (the legacy form beside its steps), and a group nested in it would
+    // change when clap takes the legacy form as given
     /// Table formats: `csv` (headers `name [unit]`, 10 significant digits), `parquet`
     /// (typed columns, full precision, the unit in each column's metadata; pandas, polars and
     /// pyarrow read it without parsing text) or both, `csv,parquet`. Every table of the

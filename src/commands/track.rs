@@ -47,7 +47,7 @@ pub fn main(args: &TrackArgs) -> Result<(), CliError> {
             track.length()
         )));
     }
-    let formats = crate::commands::table_formats(&args.format)?;
+    let formats = args.format.formats()?;
     let rows = (track.length() / step).ceil() + 1.0;
     crate::limits::check(
         crate::limits::MAX_TRACK_ROWS,

@@ -66,7 +66,7 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
     // left behind
     let duration = scn.def.duration;
     let mut prepared = prepare(&args.model, scn, solver, None)?;
-    let formats = crate::commands::table_formats(&args.format)?;
+    let formats = args.format.formats()?;
     let mut dir = RunDir::create(&out, command)?;
     dir.set_formats(formats);
     dir.set_metadata("model", args.model.display().to_string());

@@ -978,7 +978,7 @@ pub fn compare_main(args: &CompareArgs) -> Result<(), CliError> {
     let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
     super::build_vehicle(&args.model, &scn, true)?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
-    let formats = crate::commands::table_formats(&args.format)?;
+    let formats = args.format.formats()?;
     let mut dir = RunDir::create(&args.out, command)?;
     dir.set_formats(formats);
     dir.set_metadata("model", args.model.display().to_string());

@@ -678,7 +678,7 @@ pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
     }
 
     let command = std::env::args().collect::<Vec<_>>().join(" ");
-    let formats = crate::commands::table_formats(&args.format)?;
+    let formats = args.format.formats()?;
     let mut dir = RunDir::create(&args.out, command)?;
     dir.set_formats(formats);
     dir.set_metadata("model", args.model.display().to_string());

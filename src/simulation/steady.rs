@@ -688,7 +688,7 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
         build_car(&def, &args.model, geometry, tangent, first.speed).map_err(input_err)?;
     }
     let command = std::env::args().collect::<Vec<_>>().join(" ");
-    let formats = crate::commands::table_formats(&args.format)?;
+    let formats = args.format.formats()?;
     let mut dir = RunDir::create(&args.out, command)?;
     dir.set_formats(formats);
     dir.set_metadata("model", args.model.display().to_string());
