@@ -134,10 +134,11 @@ pub(crate) fn list_cases(args: &BatchArgs) -> Result<(Vec<Case>, UnitSystem), Cl
     // read and check every input first
     let mut first_units = None;
     for m in &args.models {
-        let v = dycurv_rail::vehicle::load(m).map_err(|e| CliError::Input(Box::new(e)))?;
+        let v = dycurv_rail::topology::VehicleFile::load(m)
+            .map_err(|e| CliError::Input(Box::new(e)))?;
         // the files the model refers to (contact geometry) as well
-        dycurv_rail::vehicle::contact_geometry(&v, m).map_err(|e| CliError::Input(Box::new(e)))?;
-        first_units.get_or_insert(v.units);
+        v.geometries(m).map_err(|e| CliError::Input(Box::new(e)))?;
+        first_units.get_or_insert(v.units());
     }
     let scenarios: Vec<scenario::Scenario> = scenarios
         .iter()

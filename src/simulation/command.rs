@@ -41,12 +41,12 @@ pub fn run_main(args: &RunArgs) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| default_scenario(&args.model));
     let scn = scenario::load(&scn_path)?;
-    let vehicle =
-        dycurv_rail::vehicle::load(&args.model).map_err(|e| CliError::Input(Box::new(e)))?;
+    let vehicle = dycurv_rail::topology::VehicleFile::load(&args.model)
+        .map_err(|e| CliError::Input(Box::new(e)))?;
     // the --set paths and numbers are checked before any output folder exists
     super::overrides::apply(&vehicle, &args.set, &args.model)?;
     let scn = super::overrides::with_scenario_overrides(&scn, &args.set)?;
-    let units = args.units.map(UnitSystem::from).unwrap_or(vehicle.units);
+    let units = args.units.map(UnitSystem::from).unwrap_or(vehicle.units());
     let solver = choose_solver(&scn, args.solver);
     let rk4_schedule = args.rk4_schedule()?;
     if (rk4_schedule.is_some() || args.rk4_step_auto)

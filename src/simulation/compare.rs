@@ -70,7 +70,7 @@ use dycurv_multibody::linear::linearise;
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{JacobianMode, MbsSystem, Path as _};
 use dycurv_rail::track::{Section, Track};
-use dycurv_rail::vehicle::{self, SecondaryYawDef};
+
 use dycurv_solvers::{SimResult, StepSchedule};
 use serde::Serialize;
 use serde_json::json;
@@ -723,27 +723,13 @@ fn friction_band_rate(
     overrides: &[super::overrides::Override],
 ) -> Result<Option<f64>, CliError> {
     let def = super::overrides::load_vehicle(vehicle_path, overrides)?;
-    Ok(match def.truck.secondary.yaw {
-        SecondaryYawDef::Friction { band_slope, .. } => {
-            let k = def
-                .units
-                .to_si(band_slope, Quantity::RotationalDamping)
-                .ok();
-            let i = def
-                .units
-                .to_si(def.truck.yaw_inertia, Quantity::Inertia)
-                .ok();
-            match (k, i) {
-                (Some(k), Some(i)) if i > 0.0 => Some(k / i),
-                _ => None,
-            }
-        }
-        // no viscous band: stuck, the plate is a spring-damper, whose modes the eigenvalues
-        // of the linearised car already contain
-        SecondaryYawDef::SpringSlider { .. }
-        | SecondaryYawDef::SpringDamper { .. }
-        | SecondaryYawDef::Free => None,
-    })
+    let geometries = def.geometries(vehicle_path).map_err(input_err)?;
+    // stuck sliders have no viscous band: the plate is a spring-damper, whose modes the
+    // eigenvalues of the linearised car already contain
+    Ok(def
+        .expand(vehicle_path, &geometries)
+        .map_err(input_err)?
+        .yaw_friction_band_rate())
 }
 
 fn section_of(scn: &scenario::Scenario, track: &Track, s: f64) -> String {
@@ -970,12 +956,12 @@ pub fn compare_main(args: &CompareArgs) -> Result<(), CliError> {
     let scn = scenario::load(&scn_path)?;
     // the --set paths and values are checked before any output folder exists
     let def = super::overrides::apply(
-        &vehicle::load(&args.model).map_err(input_err)?,
+        &dycurv_rail::topology::VehicleFile::load(&args.model).map_err(input_err)?,
         &args.set,
         &args.model,
     )?;
     let scn = super::overrides::with_scenario_overrides(&scn, &args.set)?;
-    let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
+    let units = args.units.map(UnitSystem::from).unwrap_or(def.units());
     super::build_vehicle(&args.model, &scn, true)?;
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let formats = args.format.formats()?;

@@ -18,7 +18,8 @@ use crate::error::CliError;
 use dycurv_multibody::{consistent_dae_start, JacobianMode, MbsSystem, Model, Path as _};
 use dycurv_rail::irregular_track::IrregularTrack;
 use dycurv_rail::track::Track;
-use dycurv_rail::vehicle::{self, BuildOptions, VehicleDef, VehicleParts};
+use dycurv_rail::topology::VehicleFile;
+use dycurv_rail::vehicle::{self, BuildOptions, VehicleParts};
 use dycurv_solvers::{
     EventWindow, HybridModel, Options, SimResult, Solver, StateMut, StepSchedule, Tolerance,
 };
@@ -29,8 +30,8 @@ use std::sync::Arc;
 
 /// Everything a finished (or failed) run produced.
 pub struct RunData {
-    /// The vehicle definition.
-    pub vehicle: VehicleDef,
+    /// The vehicle file as read (with the run's `--set` changes).
+    pub vehicle: VehicleFile,
     /// Indices of its parts.
     pub parts: VehicleParts,
     /// The scenario.
@@ -173,7 +174,7 @@ pub fn ode_tolerances_at(model: &Model, rtol: f64) -> Vec<f64> {
 /// [`PreparedRun::solve`] and [`PreparedRun::finish`] (the output replay) in turn; the parts
 /// are public so that the solve alone can be timed.
 pub struct PreparedRun {
-    vehicle: VehicleDef,
+    vehicle: VehicleFile,
     parts: VehicleParts,
     scenario: Scenario,
     track: Arc<Track>,
@@ -307,8 +308,8 @@ fn check_rk4_step_or_note(
 
 /// A vehicle model placed on a scenario's track, before any solver set-up.
 pub struct BuiltVehicle {
-    /// The vehicle definition.
-    pub def: VehicleDef,
+    /// The vehicle file as read (with the scenario's `--set` changes).
+    pub def: VehicleFile,
     /// Indices of its parts.
     pub parts: VehicleParts,
     /// The model.
@@ -338,7 +339,8 @@ pub fn build_vehicle(
     {
         warn_once(w);
     }
-    let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
+    let geometries = def.geometries(vehicle_path).map_err(input_err)?;
+    let vm = def.expand(vehicle_path, &geometries).map_err(input_err)?;
     let track_err = |field: &str, message: String| CliError::Model {
         path: Some(scn.path.clone()),
         line: None,
@@ -348,7 +350,7 @@ pub fn build_vehicle(
     let track =
         Arc::new(Track::new(scn.track.clone()).map_err(|e| track_err("track", e.to_string()))?);
     // the carbody centre starts where the leading wheelset is ahead of it by its station
-    let wheelset_stations = vehicle::wheelset_stations(&def, vehicle_path).map_err(input_err)?;
+    let wheelset_stations: Vec<f64> = vm.wheelsets.iter().map(|w| w.station).collect();
     let lead = wheelset_stations
         .iter()
         .cloned()
@@ -356,7 +358,8 @@ pub fn build_vehicle(
     let s0 = scn.lead_start - lead;
     let speed = dycurv_multibody::SpeedProfile::Constant(scn.speed);
     let path: Arc<dyn dycurv_multibody::Path> = if track.has_irregularities() {
-        let half = geometry
+        // the cross-level turns into roll over the leading wheelset's contact distance
+        let half = geometries[&vm.wheelsets[0].kind]
             .tread(dycurv_rail::wheel_rail_contact::Side::Left, 0.0)
             .map_err(|e| CliError::Internal(format!("centred contact point: {e:?}")))?
             .y
@@ -373,7 +376,8 @@ pub fn build_vehicle(
         gauge: track.has_gauge_irregularity().then(|| track.clone()),
     };
     let (model, parts) =
-        vehicle::build(&def, vehicle_path, geometry, path, speed, s0, opts).map_err(input_err)?;
+        vehicle::build_model(&vm, &geometries, vehicle_path, path, speed, s0, &opts)
+            .map_err(input_err)?;
     Ok(BuiltVehicle {
         def,
         parts,
@@ -486,7 +490,10 @@ pub fn warn_once(message: &str) {
 
 /// The plausibility warnings of a vehicle definition (see [`dycurv_rail::plausibility`]),
 /// each naming the file and field.
-pub fn vehicle_warnings(def: &VehicleDef, path: &Path) -> Vec<String> {
+pub fn vehicle_warnings(def: &VehicleFile, path: &Path) -> Vec<String> {
+    let Some(def) = def.template() else {
+        return Vec::new();
+    };
     dycurv_rail::plausibility::check(def)
         .into_iter()
         .filter(|f| f.severity == dycurv_rail::plausibility::Severity::Warning)

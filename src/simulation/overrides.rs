@@ -29,7 +29,7 @@
 
 use super::scenario::Scenario;
 use crate::error::CliError;
-use dycurv_rail::vehicle::VehicleDef;
+use dycurv_rail::topology::VehicleFile;
 use serde::{de::DeserializeOwned, Serialize};
 use serde_json::Value;
 use std::path::Path;
@@ -259,25 +259,30 @@ pub fn record(dir: &mut crate::output::RunDir, overrides: &[Override]) {
 }
 
 /// Read the vehicle file `model` and apply the vehicle's `overrides` to it ([`apply`]).
-pub fn load_vehicle(model: &Path, overrides: &[Override]) -> Result<VehicleDef, CliError> {
-    let def = dycurv_rail::vehicle::load(model).map_err(|e| CliError::Input(Box::new(e)))?;
+pub fn load_vehicle(model: &Path, overrides: &[Override]) -> Result<VehicleFile, CliError> {
+    let def = VehicleFile::load(model).map_err(|e| CliError::Input(Box::new(e)))?;
     apply(&def, overrides, model)
 }
 
 /// `def` with the vehicle's `overrides` applied, in order (those of the scenario are left
 /// to [`with_scenario_overrides`]). Errors name the model file and the field.
 pub fn apply(
-    def: &VehicleDef,
+    def: &VehicleFile,
     overrides: &[Override],
     model: &Path,
-) -> Result<VehicleDef, CliError> {
+) -> Result<VehicleFile, CliError> {
     distinct(overrides)?;
     let own: Vec<(&str, &Setting)> = overrides
         .iter()
         .filter(|o| !o.is_scenario())
         .map(|o| (o.path.as_str(), &o.value))
         .collect();
-    apply_to(def, &own, model, "", "the vehicle")
+    Ok(match def {
+        VehicleFile::Vehicle(d) => VehicleFile::Vehicle(apply_to(d, &own, model, "", "the vehicle")?),
+        VehicleFile::Topology(d) => {
+            VehicleFile::Topology(apply_to(d, &own, model, "", "the vehicle")?)
+        }
+    })
 }
 
 /// Refuse scenario paths where there is no scenario (`dycurv steady`, `dycurv stability`).

@@ -44,7 +44,7 @@ use dycurv_multibody::linear::{linearise, Mode};
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{JacobianMode, MbsSystem, SpeedProfile};
 use dycurv_rail::track::{Section, Track, TrackSpec};
-use dycurv_rail::vehicle::{self, BuildOptions, SecondaryYawDef};
+use dycurv_rail::vehicle::{self, BuildOptions};
 use dycurv_solvers::{Options, SimResult, Solver, Tolerance};
 use serde_json::json;
 use std::path::Path;
@@ -129,22 +129,19 @@ fn tangent_vehicle(
     free_centre_plates: bool,
     overrides: &[Override],
 ) -> Result<(dycurv_multibody::Model, vehicle::VehicleParts), CliError> {
-    let mut def = super::overrides::load_vehicle(vehicle_path, overrides)?;
+    let def = super::overrides::load_vehicle(vehicle_path, overrides)?;
     for w in super::vehicle_warnings(&def, vehicle_path) {
         super::warn_once(&w);
     }
-    vehicle::check_secondary_yaw(&def, vehicle_path).map_err(input_err)?;
+    def.check_secondary_yaw(vehicle_path).map_err(input_err)?;
+    let geometries = def.geometries(vehicle_path).map_err(input_err)?;
+    let mut vm = def.expand(vehicle_path, &geometries).map_err(input_err)?;
     if free_centre_plates {
-        def.truck.secondary.yaw = SecondaryYawDef::Free;
-    } else if let SecondaryYawDef::SpringSlider {
-        stiffness, damping, ..
-    } = def.truck.secondary.yaw
-    {
-        // stuck: the slider at rest is its spring-damper (the slider's own state, constant
-        // while stuck, would only add a zero eigenvalue)
-        def.truck.secondary.yaw = SecondaryYawDef::SpringDamper { stiffness, damping };
+        // sliding: the friction elements hold a constant torque, no linear restraint
+        vm.release_friction();
+    } else {
+        vm.sliders_stuck();
     }
-    let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
     let spec = TrackSpec {
         sections: vec![Section::Tangent {
             length: TRACK_LENGTH,
@@ -155,14 +152,14 @@ fn tangent_vehicle(
         gauge: None,
     };
     let track = Arc::new(Track::new(spec).map_err(input_err)?);
-    vehicle::build(
-        &def,
+    vehicle::build_model(
+        &vm,
+        &geometries,
         vehicle_path,
-        geometry,
         track,
         speed,
         s0,
-        BuildOptions {
+        &BuildOptions {
             locate_friction_kinks: true,
             gauge: None,
         },
@@ -633,10 +630,10 @@ fn nonlinear_arguments(
 
 /// Entry point of `dycurv stability`.
 pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
-    let def = vehicle::load(&args.model).map_err(input_err)?;
+    let def = dycurv_rail::topology::VehicleFile::load(&args.model).map_err(input_err)?;
     super::overrides::vehicle_only(&args.set)?;
     let def = super::overrides::apply(&def, &args.set, &args.model)?;
-    let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
+    let units = args.units.map(UnitSystem::from).unwrap_or(def.units());
     let mut speeds = Vec::with_capacity(args.speeds.len());
     for m in &crate::commands::shared_unit(&args.speeds, "speeds")? {
         let v = m.to_si(Quantity::VehicleSpeed, units, "speeds")?;

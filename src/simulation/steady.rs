@@ -28,7 +28,6 @@ use super::input_err;
 use crate::commands::{CentrePlateArg, SteadyArgs};
 use crate::error::CliError;
 use crate::output::{Column, Figure, Panel, RunDir};
-use dycurv_multibody::elements::RelativeRate;
 use dycurv_multibody::equilibrium::{self, Equilibrium, EquilibriumOptions, Relaxation};
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{JacobianMode, MbsSystem, Path as _, SpeedProfile};
@@ -36,7 +35,8 @@ use dycurv_rail::track::{
     degree_chord_from_radius, radius_from_degree_chord, BankAxis, CurveRadius, Hand, Section,
     Superelevation, Track, TrackSpec,
 };
-use dycurv_rail::vehicle::{self, BuildOptions, SecondaryYawDef, VehicleDef, VehicleParts};
+use dycurv_rail::topology::{VehicleFile, VehicleModel};
+use dycurv_rail::vehicle::{self, BuildOptions, VehicleParts};
 use dycurv_solvers::{HybridOdeModel, Options, Solver, Tolerance};
 use serde_json::json;
 use std::path::Path;
@@ -95,7 +95,7 @@ pub struct SteadySolution {
     /// The case.
     pub case: SteadyCase,
     /// The vehicle definition.
-    pub vehicle: VehicleDef,
+    pub vehicle: VehicleFile,
     /// Indices of its parts.
     pub parts: VehicleParts,
     /// The solver's result.
@@ -176,20 +176,20 @@ fn track_for(case: &SteadyCase, p: f64) -> Result<Track, String> {
 /// The car of `def` on `track` at constant `speed`, its carbody at [`STATION`], friction
 /// kinks located, with a dense Jacobian.
 fn build_car(
-    def: &VehicleDef,
+    vm: &VehicleModel,
+    geometries: &Geometries,
     vehicle_path: &Path,
-    geometry: Arc<dyn dycurv_rail::wheel_rail_contact::WheelsetGeometry>,
     track: Arc<Track>,
     speed: f64,
 ) -> Result<(MbsSystem, VehicleParts), vehicle::VehicleError> {
-    let (model, parts) = vehicle::build(
-        def,
+    let (model, parts) = vehicle::build_model(
+        vm,
+        geometries,
         vehicle_path,
-        geometry,
         track,
         SpeedProfile::Constant(speed),
         STATION,
-        BuildOptions {
+        &BuildOptions {
             locate_friction_kinks: true,
             gauge: None,
         },
@@ -227,50 +227,41 @@ pub fn check_case(case: &SteadyCase) -> Result<(), CliError> {
     Ok(())
 }
 
-/// `--centre-plate breakaway` needs centre-plate friction (a `Friction` or `SpringSlider`
-/// secondary yaw) in the vehicle `def` of `vehicle_path`.
+/// `--centre-plate breakaway` needs friction elements (Coulomb friction or stick-slip
+/// sliders, the report's centre plates) in the expanded vehicle `vm` of `vehicle_path`.
 fn check_centre_plate(
-    def: &VehicleDef,
+    vm: &VehicleModel,
     vehicle_path: &Path,
     centre_plate: CentrePlateArg,
 ) -> Result<(), CliError> {
-    let has_friction = matches!(
-        def.truck.secondary.yaw,
-        SecondaryYawDef::Friction { .. } | SecondaryYawDef::SpringSlider { .. }
-    );
-    if centre_plate == CentrePlateArg::Breakaway && !has_friction {
+    if centre_plate == CentrePlateArg::Breakaway && !vm.has_friction() {
         return Err(CliError::Usage(format!(
-            "--centre-plate breakaway: {} has no centre-plate friction (truck.secondary.yaw is neither Friction nor SpringSlider)",
+            "--centre-plate breakaway: {} has no centre-plate friction (no CoulombFriction              or SpringSlider element; for the report's car, truck.secondary.yaw is neither              Friction nor SpringSlider)",
             vehicle_path.display()
         )));
     }
     Ok(())
 }
 
+/// The contact geometry of each wheelset type, prepared.
+type Geometries =
+    std::collections::BTreeMap<String, Arc<dyn dycurv_rail::wheel_rail_contact::WheelsetGeometry>>;
+
 /// Solve the steady state of the vehicle in `vehicle_path` for one case.
 pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySolution, CliError> {
     check_case(case)?;
-    let mut def = super::overrides::load_vehicle(vehicle_path, &case.overrides)?;
-    check_centre_plate(&def, vehicle_path, case.centre_plate)?;
-    vehicle::check_secondary_yaw(&def, vehicle_path).map_err(input_err)?;
+    let def = super::overrides::load_vehicle(vehicle_path, &case.overrides)?;
+    def.check_secondary_yaw(vehicle_path).map_err(input_err)?;
+    let geometries = def.geometries(vehicle_path).map_err(input_err)?;
+    let mut vm = def.expand(vehicle_path, &geometries).map_err(input_err)?;
+    check_centre_plate(&vm, vehicle_path, case.centre_plate)?;
     // A stick-slip centre plate has no unique state at rest (any torque below breakaway can
     // be held, depending on the history): the steady analysis takes its two limits, as for
     // the banded friction law, which it is replaced by here (zero torque at rest, or T_o).
-    let slider_replaced =
-        if let SecondaryYawDef::SpringSlider { breakaway, .. } = def.truck.secondary.yaw {
-            def.truck.secondary.yaw = SecondaryYawDef::Friction {
-                breakaway,
-                band_slope: breakaway / SLIDER_STEADY_BAND_WIDTH,
-                rate: RelativeRate::Exact,
-            };
-            true
-        } else {
-            false
-        };
-    let geometry = vehicle::contact_geometry(&def, vehicle_path).map_err(input_err)?;
+    let slider_replaced = vm.sliders_as_banded_friction(SLIDER_STEADY_BAND_WIDTH);
     // the car on `track`
     let build_on =
-        |track: Arc<Track>| build_car(&def, vehicle_path, geometry.clone(), track, case.speed);
+        |track: Arc<Track>| build_car(&vm, &geometries, vehicle_path, track, case.speed);
     // ... and on the case's curve scaled by the continuation parameter `p`
     let build = |p: f64| -> Result<(MbsSystem, VehicleParts), String> {
         build_on(Arc::new(track_for(case, p)?)).map_err(|e| e.to_string())
@@ -279,23 +270,27 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
     let (sys0, parts) =
         build_on(Arc::new(track_for(case, 0.0).map_err(CliError::Internal)?)).map_err(input_err)?;
     let x0 = vehicle::centred_state(sys0.model(), &parts, case.speed);
-    let truck_stations: Vec<f64> = parts
-        .trucks
+    // the yaw friction elements (the centre plates), with the station of the body each acts
+    // on (its truck)
+    let plates: Vec<(String, f64)> = vm
+        .model
+        .elements
         .iter()
-        .map(|&b| sys0.model().bodies()[b].def.station)
+        .filter_map(|e| match e {
+            dycurv_multibody::model_def::ElementSpec::Force(
+                dycurv_multibody::elements::ElementDef::CoulombFriction(d),
+            ) if d.axis == dycurv_multibody::Dir::Yaw => sys0
+                .model()
+                .body_index(&d.to)
+                .map(|b| (d.name.clone(), sys0.model().bodies()[b].def.station)),
+            _ => None,
+        })
         .collect();
     drop(sys0);
     let kappa = track_for(case, 1.0)
         .map_err(CliError::Internal)?
         .curvature(STATION);
-    let breakaway_torque = match def.truck.secondary.yaw {
-        SecondaryYawDef::Friction { breakaway, .. } => {
-            Some(breakaway * def.units.factor_to_si(Quantity::Moment))
-        }
-        SecondaryYawDef::SpringSlider { .. }
-        | SecondaryYawDef::SpringDamper { .. }
-        | SecondaryYawDef::Free => None,
-    };
+    let breakaway_torque = vm.yaw_breakaway();
     // where Newton's method and the pseudo-transient both fail (a wheel grazing its flange),
     // the run's own dynamics with located mode changes, for as long as the bodies stay on
     // the curve built for the solve (the carbody starts RELAX_TRAVEL short of its end)
@@ -308,9 +303,9 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
     };
     let mut breakaway_guards = Vec::new();
     if case.centre_plate == CentrePlateArg::Breakaway {
-        for (p, &st) in def.trucks.iter().zip(&truck_stations) {
+        for (name, st) in &plates {
             let sign = if kappa * st > 0.0 { "+" } else { "-" };
-            breakaway_guards.push(format!("{}.centre_plate: reaches {sign}breakaway", p.name));
+            breakaway_guards.push(format!("{name}: reaches {sign}breakaway"));
         }
         eo.initial_transitions = breakaway_guards.clone();
     }
@@ -381,18 +376,19 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
             .map(|i| out[i])
             .ok_or_else(|| CliError::Internal(format!("missing output channel {name}")))
     };
-    let flanging_force = get(&format!("ws1.contact.{outer}.lateral_force"))?;
-    let flanging_l_over_v = get(&format!("ws1.contact.{outer}.l_over_v"))?;
-    let work_leading_outer = get(&format!("ws1.contact.{outer}.work"))?;
+    let lead = &parts.wheelset_names[0];
+    let flanging_force = get(&format!("{lead}.contact.{outer}.lateral_force"))?;
+    let flanging_l_over_v = get(&format!("{lead}.contact.{outer}.l_over_v"))?;
+    let work_leading_outer = get(&format!("{lead}.contact.{outer}.work"))?;
     let mut work_front_truck = 0.0;
     let mut work_vehicle = 0.0;
     let mut wheelsets = Vec::new();
     for (k, &b) in parts.wheelsets.iter().enumerate() {
-        let name = format!("ws{}", k + 1);
+        let name = parts.wheelset_names[k].clone();
         for side in ["left", "right"] {
             let w = get(&format!("{name}.contact.{side}.work"))?;
             work_vehicle += w;
-            if parts.truck_of_wheelset[k] == 0 {
+            if parts.truck_of_wheelset[k] == Some(0) {
                 work_front_truck += w;
             }
         }
@@ -404,10 +400,8 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
                 "{name} has no lateral/yaw state"
             )));
         };
-        let contact_mode = m
-            .constraint_index(&format!("{name}.contact"))
-            .map(|ci| m.constraint(ci).mode_name(m.constraint_mode(ci)))
-            .unwrap_or_default();
+        let ci = parts.contacts[k];
+        let contact_mode = m.constraint(ci).mode_name(m.constraint_mode(ci));
         wheelsets.push(WheelsetSteady {
             name,
             lateral_excursion: outer_sign * eq.x[iy],
@@ -415,15 +409,15 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
             contact_mode,
         });
     }
-    let centre_plate_torques = def
-        .trucks
+    let centre_plate_torques = parts
+        .truck_names
         .iter()
-        .filter_map(|p| {
-            let name = format!("{}.centre_plate.friction", p.name);
+        .filter_map(|truck| {
+            let name = format!("{truck}.centre_plate.friction");
             channel_names
                 .iter()
                 .position(|c| *c == name)
-                .map(|i| (p.name.clone(), out[i]))
+                .map(|i| (truck.clone(), out[i]))
         })
         .collect();
     let g = parts.gravity;
@@ -564,14 +558,14 @@ enum Running {
 
 /// Entry point of `dycurv steady`.
 pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
-    let def = vehicle::load(&args.model).map_err(input_err)?;
+    let def = VehicleFile::load(&args.model).map_err(input_err)?;
     // the --set paths and numbers are checked before anything runs
     super::overrides::vehicle_only(&args.set)?;
     let def = super::overrides::apply(&def, &args.set, &args.model)?;
     for w in super::vehicle_warnings(&def, &args.model) {
         super::warn_once(&w);
     }
-    let units = args.units.map(UnitSystem::from).unwrap_or(def.units);
+    let units = args.units.map(UnitSystem::from).unwrap_or(def.units());
     let mut radii = Vec::new();
     for m in &crate::commands::shared_unit(&args.radius, "radius")? {
         let r = m.to_si(Quantity::Length, units, "radius")?;
@@ -621,14 +615,11 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
         }
         banks.push(e);
     }
-    check_centre_plate(&def, &args.model, args.centre_plate)?;
-    let g = match def.gravity {
-        Some(v) => def
-            .units
-            .to_si(v, Quantity::Acceleration)
-            .map_err(|e| CliError::Usage(format!("{}: gravity: {e}", args.model.display())))?,
-        None => dycurv_multibody::STANDARD_GRAVITY,
-    };
+    def.check_secondary_yaw(&args.model).map_err(input_err)?;
+    let geometries = def.geometries(&args.model).map_err(input_err)?;
+    let vm = def.expand(&args.model, &geometries).map_err(input_err)?;
+    check_centre_plate(&vm, &args.model, args.centre_plate)?;
+    let g = vm.gravity;
     crate::limits::check(
         crate::limits::MAX_CASES,
         radii.len() as f64 * running.len() as f64 * banks.len() as f64,
@@ -683,9 +674,10 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
     // (every case's bank angle passed its bound above, in the unit typed): the vehicle (as
     // the file has it) is built once, on the first case's tangent
     if let Some(first) = cases.first() {
-        let geometry = vehicle::contact_geometry(&def, &args.model).map_err(input_err)?;
         let tangent = Arc::new(track_for(first, 0.0).map_err(CliError::Internal)?);
-        build_car(&def, &args.model, geometry, tangent, first.speed).map_err(input_err)?;
+        let mut vm = vm.clone();
+        vm.sliders_as_banded_friction(SLIDER_STEADY_BAND_WIDTH);
+        build_car(&vm, &geometries, &args.model, tangent, first.speed).map_err(input_err)?;
     }
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let formats = args.format.formats()?;
@@ -703,7 +695,7 @@ pub fn steady_main(args: &SteadyArgs) -> Result<(), CliError> {
         gravity: g,
     };
     let mut failed = Vec::new();
-    let result = steady_into(&mut dir, args, &def, units, &sweep).map(|f| failed = f);
+    let result = steady_into(&mut dir, args, vm.has_sliders(), units, &sweep).map(|f| failed = f);
     let p = crate::commands::close_dir(dir, result)?;
     println!("\nresults in {}", p.display());
     if let Some(first) = failed.first() {
@@ -750,7 +742,7 @@ fn one_line(e: &CliError) -> String {
 fn steady_into(
     dir: &mut RunDir,
     args: &SteadyArgs,
-    def: &VehicleDef,
+    slider_plate: bool,
     units: UnitSystem,
     sweep: &Sweep,
 ) -> Result<Vec<String>, CliError> {
@@ -910,10 +902,7 @@ fn steady_into(
             CentrePlateArg::Zero => "zero torque",
             CentrePlateArg::Breakaway => "breakaway torque T_o acting",
         },
-        if matches!(
-            def.truck.secondary.yaw,
-            SecondaryYawDef::SpringSlider { .. }
-        ) {
+        if slider_plate {
             " (the model's stick-slip plate taken at this limit)"
         } else {
             ""

@@ -286,7 +286,9 @@ pub fn write_outputs_as(
     let outer = run.outer_sign();
     let outer_side = if outer > 0.0 { "left" } else { "right" };
     let nws = run.parts.wheelsets.len();
-    let ws_names: Vec<String> = (1..=nws).map(|i| format!("ws{i}")).collect();
+    let ws_names = run.parts.wheelset_names.clone();
+    debug_assert_eq!(ws_names.len(), nws);
+    let lead_ws = run.parts.wheelset_names[0].as_str();
     // steady window: the last `steady_window` s of the run in the main curve (the last
     // constant-radius curve section): ending where the run ends or, where the run goes on
     // beyond the curve, where the leading wheelset leaves it; settled only if every wheelset
@@ -317,22 +319,22 @@ pub fn write_outputs_as(
         .max(from);
     let window = from..to;
 
-    let lat_ch = ch(run, &format!("ws1.contact.{outer_side}.lateral_force"))?;
-    let lv_ch = ch(run, &format!("ws1.contact.{outer_side}.l_over_v"))?;
+    let lat_ch = ch(run, &format!("{lead_ws}.contact.{outer_side}.lateral_force"))?;
+    let lv_ch = ch(run, &format!("{lead_ws}.contact.{outer_side}.l_over_v"))?;
     let lat = series(run, |c, _| c[lat_ch]);
     let lv = series(run, |c, _| c[lv_ch]);
     let lp = LowPass::new(t, run.scenario.def.lowpass_cutoff).map_err(CliError::Internal)?;
     let work_of = |ws: &str, side: &str| -> Result<usize, CliError> {
         ch(run, &format!("{ws}.contact.{side}.work"))
     };
-    let w_lo = work_of("ws1", outer_side)?;
+    let w_lo = work_of(lead_ws, outer_side)?;
     // the work channels of each truck's wheels, front first, and last of all wheels
-    let n_trucks = run.vehicle.trucks.len();
+    let n_trucks = run.parts.trucks.len();
     let mut work_groups: Vec<Vec<usize>> = vec![Vec::new(); n_trucks + 1];
     for (k, w) in ws_names.iter().enumerate() {
         for side in ["left", "right"] {
             let c = work_of(w, side)?;
-            if let Some(g) = work_groups.get_mut(run.parts.truck_of_wheelset[k]) {
+            if let Some(g) = run.parts.truck_of_wheelset[k].and_then(|t| work_groups.get_mut(t)) {
                 g.push(c);
             }
             work_groups[n_trucks].push(c);
@@ -340,6 +342,8 @@ pub fn write_outputs_as(
     }
     let group_sum = |g: &[usize], c: &[f64]| g.iter().map(|&i| c[i]).sum::<f64>();
     let work_lo = series(run, |c, _| c[w_lo]);
+    // a vehicle without bogies: its front "truck" is the whole vehicle (wheelsets suspended
+    // from the carbody form one group)
     let work_truck = series(run, |c, _| group_sum(&work_groups[0], c));
     let work_veh = series(run, |c, _| group_sum(&work_groups[n_trucks], c));
     // check settling: over the window the flanging force varies by at most 2 % of its mean,
@@ -347,8 +351,8 @@ pub fn write_outputs_as(
     // balanced car has a flanging force of tens of lb, and 2 % of it would ask for a
     // stillness of 0.01 % of the wheel load)
     let wlat = &lat[window.clone()];
-    let vl1 = ch(run, "ws1.contact.left.vertical_force")?;
-    let vr1 = ch(run, "ws1.contact.right.vertical_force")?;
+    let vl1 = ch(run, &format!("{lead_ws}.contact.left.vertical_force"))?;
+    let vr1 = ch(run, &format!("{lead_ws}.contact.right.vertical_force"))?;
     // a time mean, like the steady values: the dense rows after a mode change must not weigh
     let load = series(run, |c, _| 0.5 * (c[vl1] + c[vr1]));
     let wheel_load = steady_mean(t, &load, &window);
@@ -578,9 +582,9 @@ pub fn write_outputs_as(
     }
     // contact work per truck (its wheels' sum) and of the vehicle (all wheels)
     let wq = Quantity::WorkPerDistance;
-    for tr in &run.vehicle.trucks {
+    for tr in &run.parts.truck_names {
         cols.push(Column::scaled(
-            format!("{}.work", tr.name),
+            format!("{tr}.work"),
             units.label(wq),
             units.factor_to_si(wq),
         ));
@@ -638,7 +642,7 @@ pub fn write_outputs_as(
         format!("force [{fu}]"),
     )
     .series_xy(
-        "ws1 outer wheel",
+        format!("{lead_ws} outer wheel"),
         t,
         &lat.iter()
             .map(|v| f(*v, Quantity::Force))

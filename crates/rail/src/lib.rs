@@ -11,6 +11,7 @@ pub mod plausibility;
 pub mod profile;
 pub mod simpack;
 pub mod text;
+pub mod topology;
 pub mod track;
 pub mod vehicle;
 pub mod wheel_rail_contact;

@@ -25,19 +25,11 @@
 //!   `h_ts` above its centre of mass and the carbody at `h_cs` below its centre of mass.
 
 use crate::contact_geometry::{compute_cached, ContactTables, GeometrySpec};
-use crate::creep::{CreepCoefficients, CreepLaw, CreepModel, LoadScaling, NominalPatch};
-use crate::wheel_rail_contact::{
-    ConicalGeometry, WheelRailContact, WheelRailParams, WheelsetGeometry,
-};
-use dycurv_multibody::elements::{
-    CombinationTerm, CoulombDef, ElementDef, LinearCombinationDef, RelativeRate, RotationalDef,
-    SpringDamperDef,
-};
-use dycurv_multibody::units::{Quantity, UnitSystem};
-use dycurv_multibody::{
-    BodyDef, CouplingDef, CouplingTerm, Dir, MarkerDef, Model, ModelBuilder, ModelError, Path,
-    SpeedProfile, SpringSlider, SpringSliderDef,
-};
+use crate::creep::{CreepModel, LoadScaling};
+use crate::wheel_rail_contact::{ConicalGeometry, WheelsetGeometry};
+use dycurv_multibody::elements::RelativeRate;
+use dycurv_multibody::units::UnitSystem;
+use dycurv_multibody::{Model, ModelError, Path, SpeedProfile};
 use serde::{Deserialize, Serialize};
 use std::path::{Path as FsPath, PathBuf};
 use std::sync::Arc;
@@ -406,29 +398,6 @@ pub struct BuildOptions {
     pub gauge: Option<Arc<crate::track::Track>>,
 }
 
-/// A stick-slip centre plate's breakaway, stiffness and damping in SI, checked (positive,
-/// positive, not negative) and named by their fields.
-fn slider_values(
-    c: &Conv<'_>,
-    breakaway: f64,
-    stiffness: f64,
-    damping: f64,
-) -> Result<(f64, f64, f64), VehicleError> {
-    Ok((
-        c.pos("truck.secondary.yaw.breakaway", breakaway, Quantity::Moment)?,
-        c.pos(
-            "truck.secondary.yaw.stiffness",
-            stiffness,
-            Quantity::RotationalStiffness,
-        )?,
-        c.nonneg(
-            "truck.secondary.yaw.damping",
-            damping,
-            Quantity::RotationalDamping,
-        )?,
-    ))
-}
-
 /// Checks a stick-slip centre plate's values as [`build`] would, for analyses that replace
 /// the plate by one of its limits before building (`dycurv steady`, `dycurv stability`), so
 /// that invalid values are reported there too; other restraints are checked when built.
@@ -439,34 +408,48 @@ pub fn check_secondary_yaw(def: &VehicleDef, path: &FsPath) -> Result<(), Vehicl
         damping,
     } = def.truck.secondary.yaw
     {
-        let c = Conv { u: def.units, path };
-        slider_values(&c, breakaway, stiffness, damping)?;
+        let c = crate::topology::conv::Conv { units: def.units };
+        crate::topology::template::slider_values(&c, breakaway, stiffness, damping)
+            .map_err(|e| crate::topology::field_error(path, e))?;
     }
     Ok(())
 }
 
-/// Indices of a built vehicle's parts.
+/// The typed handles of a built vehicle's parts: which bodies are its wheelsets, bogie frames
+/// and carbody, and which constraint elements its contacts, found by their roles in the file
+/// (never by parsing names).
 #[derive(Debug, Clone)]
 pub struct VehicleParts {
-    /// Carbody body index.
-    pub carbody: usize,
-    /// Truck body indices, front first.
+    /// The carbody's body index (the first body with `role: Carbody`), if any.
+    pub carbody: Option<usize>,
+    /// Bogie-frame (truck) body indices (`role: Frame`), in body order (front first for the
+    /// report's car).
     pub trucks: Vec<usize>,
+    /// Their body names.
+    pub truck_names: Vec<String>,
     /// Wheelset body indices, front first.
     pub wheelsets: Vec<usize>,
+    /// Their body names (`ws1`, ... front to rear).
+    pub wheelset_names: Vec<String>,
+    /// Their stations ahead of the vehicle's origin (m).
+    pub wheelset_stations: Vec<f64>,
+    /// Nominal rolling radius of each wheelset (m).
+    pub wheel_radius: Vec<f64>,
     /// Index of each wheelset's contact element among the model's constraint elements
     /// ([`Model::constraint`], [`Model::constraint_mode`]), front first.
     pub contacts: Vec<usize>,
-    /// Truck index of each wheelset.
-    pub truck_of_wheelset: Vec<usize>,
-    /// Nominal rolling radius (m).
+    /// Index into `trucks` of each wheelset's frame; `None` for a wheelset without one.
+    pub truck_of_wheelset: Vec<Option<usize>>,
+    /// Nominal rolling radius (m) of the leading wheelset.
     pub r0: f64,
-    /// Flange clearance (m) when the profile pair has two-point contact.
+    /// Flange clearance (m) of the leading wheelset when its profile pair has two-point
+    /// contact.
     pub flange_clearance: Option<f64>,
     /// Gravity (m/s^2).
     pub gravity: f64,
-    /// Steepest contact angle each wheel (left, right) can reach on its rail (rad), from the
-    /// contact geometry ([`crate::wheel_rail_contact::steepest_contact_angle`]); 0 if none.
+    /// Steepest contact angle each wheel (left, right) of the leading wheelset can reach on
+    /// its rail (rad), from the contact geometry
+    /// ([`crate::wheel_rail_contact::steepest_contact_angle`]); 0 if none.
     pub steepest_contact_angle: [f64; 2],
     /// Nadal's flange-climb limit of L/V at that angle with the flange friction, per wheel.
     pub nadal_limit: [f64; 2],
@@ -486,73 +469,36 @@ pub fn load(path: &FsPath) -> Result<VehicleDef, VehicleError> {
     })
 }
 
-struct Conv<'a> {
-    u: UnitSystem,
-    path: &'a FsPath,
-}
-
-impl Conv<'_> {
-    fn v(&self, field: &str, value: f64, q: Quantity) -> Result<f64, VehicleError> {
-        let si = self.u.to_si(value, q).map_err(|e| VehicleError::Invalid {
-            path: self.path.to_path_buf(),
-            field: field.into(),
-            message: e.to_string(),
-        })?;
-        Ok(si)
-    }
-    fn pos(&self, field: &str, value: f64, q: Quantity) -> Result<f64, VehicleError> {
-        let si = self.v(field, value, q)?;
-        if si > 0.0 {
-            Ok(si)
-        } else {
-            Err(VehicleError::Invalid {
-                path: self.path.to_path_buf(),
-                field: field.into(),
-                message: format!("must be positive, got {value}"),
-            })
-        }
-    }
-    fn nonneg(&self, field: &str, value: f64, q: Quantity) -> Result<f64, VehicleError> {
-        let si = self.v(field, value, q)?;
-        if si >= 0.0 {
-            Ok(si)
-        } else {
-            Err(VehicleError::Invalid {
-                path: self.path.to_path_buf(),
-                field: field.into(),
-                message: format!("must not be negative, got {value}"),
-            })
-        }
-    }
-}
-
-fn marker(body: &str, pos: [f64; 3]) -> MarkerDef {
-    MarkerDef {
-        body: body.into(),
-        pos,
-    }
-}
-
-fn term(body: &str, dir: Dir, coef: f64) -> CombinationTerm {
-    CombinationTerm {
-        body: body.into(),
-        dir,
-        coef,
-    }
-}
-
-/// Prepare the contact geometry of a vehicle file.
+/// Prepare the contact geometry of the template `def` of the file at `path`.
 pub fn contact_geometry(
     def: &VehicleDef,
     path: &FsPath,
+) -> Result<Arc<dyn WheelsetGeometry>, VehicleError> {
+    prepare_geometry(
+        &def.wheelset.contact.geometry,
+        def.units,
+        path,
+        "wheelset.contact.geometry",
+    )
+}
+
+/// Prepare the contact geometry `source` of a file at `path` in `units` (files relative to
+/// it; a conical geometry's lengths converted and checked, named under `field`).
+pub fn prepare_geometry(
+    source: &GeometrySource,
+    units: UnitSystem,
+    path: &FsPath,
+    field: &str,
 ) -> Result<Arc<dyn WheelsetGeometry>, VehicleError> {
     let base = path.parent().unwrap_or(FsPath::new("."));
     let gerr = |m: String| VehicleError::Geometry {
         path: path.to_path_buf(),
         message: m,
     };
-    let c = Conv { u: def.units, path };
-    Ok(match &def.wheelset.contact.geometry {
+    let c = crate::topology::conv::Conv { units };
+    let si = crate::topology::contact::geometry_si(&c, field, source)
+        .map_err(|e| crate::topology::field_error(path, e))?;
+    Ok(match &si {
         GeometrySource::Spec(p) => {
             let sp = base.join(p);
             memo::cached(&sp, || {
@@ -589,36 +535,10 @@ pub fn contact_geometry(
             lambda,
             flange,
         } => Arc::new(ConicalGeometry {
-            r0: c.pos("wheelset.contact.geometry.r0", *r0, Quantity::Length)?,
-            a: c.pos("wheelset.contact.geometry.a", *a, Quantity::Length)?,
-            lambda: if lambda.is_finite() && *lambda >= 0.0 {
-                *lambda
-            } else {
-                return Err(VehicleError::Invalid {
-                    path: path.to_path_buf(),
-                    field: "wheelset.contact.geometry.lambda".into(),
-                    message: format!("must be finite and not negative, got {lambda}"),
-                });
-            },
-            flange: match flange {
-                Some((yfc, ang, dr, dy)) => Some((
-                    c.pos("wheelset.contact.geometry.flange.0", *yfc, Quantity::Length)?,
-                    if ang.is_finite() && *ang > 0.0 && *ang < std::f64::consts::FRAC_PI_2 {
-                        *ang
-                    } else {
-                        return Err(VehicleError::Invalid {
-                            path: path.to_path_buf(),
-                            field: "wheelset.contact.geometry.flange.1".into(),
-                            message: format!(
-                                "flange angle must lie strictly between 0 and pi/2 rad, got {ang}"
-                            ),
-                        });
-                    },
-                    c.nonneg("wheelset.contact.geometry.flange.2", *dr, Quantity::Length)?,
-                    c.nonneg("wheelset.contact.geometry.flange.3", *dy, Quantity::Length)?,
-                )),
-                None => None,
-            },
+            r0: *r0,
+            a: *a,
+            lambda: *lambda,
+            flange: *flange,
         }),
     })
 }
@@ -631,31 +551,31 @@ pub fn contact_geometry(
 /// # Errors
 /// The geometry spec cannot be read or names a profile that cannot (the error names the file).
 pub fn input_files(def: &VehicleDef, path: &FsPath) -> Result<Vec<PathBuf>, VehicleError> {
+    crate::topology::VehicleFile::Vehicle(def.clone()).input_files(path)
+}
+
+/// The files a contact-geometry `source` of the vehicle file `path` reads: a geometry spec
+/// and its four profiles, or a functions file; none for a conical geometry.
+pub fn geometry_files(source: &GeometrySource, path: &FsPath) -> Result<Vec<PathBuf>, VehicleError> {
     let base = path.parent().unwrap_or(FsPath::new("."));
-    let mut files = vec![path.to_path_buf()];
-    match &def.wheelset.contact.geometry {
+    Ok(match source {
         GeometrySource::Spec(p) => {
             let sp = base.join(p);
             let spec = GeometrySpec::load(&sp).map_err(|e| VehicleError::Geometry {
                 path: path.to_path_buf(),
                 message: e.to_string(),
             })?;
-            files.push(sp);
-            for f in [
+            vec![
+                sp,
                 spec.left.wheel_path,
                 spec.left.rail_path,
                 spec.right.wheel_path,
                 spec.right.rail_path,
-            ] {
-                if !files.contains(&f) {
-                    files.push(f);
-                }
-            }
+            ]
         }
-        GeometrySource::Functions(p) => files.push(base.join(p)),
-        GeometrySource::Conical { .. } => {}
-    }
-    Ok(files)
+        GeometrySource::Functions(p) => vec![base.join(p)],
+        GeometrySource::Conical { .. } => Vec::new(),
+    })
 }
 
 /// The contact geometries this process has built from files, so that a sweep or a batch,
@@ -717,26 +637,13 @@ mod memo {
 /// rear: each truck's leading and trailing axle at `±b` from its centre. Wheelset `k` is named
 /// `ws{k+1}` and belongs to truck `k / 2`.
 pub fn wheelset_stations(def: &VehicleDef, path: &FsPath) -> Result<Vec<f64>, VehicleError> {
-    let c = Conv { u: def.units, path };
-    let b = c.pos(
-        "truck.half_wheelbase",
-        def.truck.half_wheelbase,
-        Quantity::Length,
-    )?;
-    let mut out = Vec::with_capacity(2 * def.trucks.len());
-    for (ti, p) in def.trucks.iter().enumerate() {
-        let st = c.v(
-            &format!("trucks[{ti}].station"),
-            p.station,
-            Quantity::Length,
-        )?;
-        out.extend([st + b, st - b]);
-    }
-    Ok(out)
+    crate::topology::template::wheelset_stations(def).map_err(|e| crate::topology::field_error(path, e))
 }
 
 /// Build the model of a vehicle travelling along `track` at `speed`, its carbody centre at arc
-/// length `s0` at t = 0.
+/// length `s0` at t = 0: the template expanded into its topology
+/// ([`crate::topology::template::to_topology`]), expanded and built
+/// ([`crate::topology::build()`]).
 pub fn build(
     def: &VehicleDef,
     path: &FsPath,
@@ -746,547 +653,42 @@ pub fn build(
     s0: f64,
     opts: BuildOptions,
 ) -> Result<(Model, VehicleParts), VehicleError> {
-    let c = Conv { u: def.units, path };
-    let invalid = |field: &str, message: String| VehicleError::Invalid {
-        path: path.to_path_buf(),
-        field: field.into(),
-        message,
-    };
-    // values more than 1000 times outside any rail vehicle's are refused (the warnings of
-    // that check are the program's to report)
-    if let Some(f) = crate::plausibility::check(def)
-        .into_iter()
-        .find(|f| f.severity == crate::plausibility::Severity::Refusal)
-    {
-        return Err(invalid(&f.field, f.message));
-    }
-    let g = match def.gravity {
-        Some(v) => c.pos("gravity", v, Quantity::Acceleration)?,
-        None => dycurv_multibody::STANDARD_GRAVITY,
-    };
-    let r0 = geometry
-        .nominal_radius()
-        .map_err(|e| VehicleError::Geometry {
-            path: path.to_path_buf(),
-            message: e.0,
-        })?;
-    if !(r0.is_finite() && r0 > 0.0) {
-        return Err(VehicleError::Geometry {
-            path: path.to_path_buf(),
-            message: format!("nominal rolling radius {r0} m is not positive"),
-        });
-    }
-    let yfc = geometry.flange_clearance(crate::wheel_rail_contact::Side::Left);
-    let gamma_max = crate::wheel_rail_contact::Side::BOTH.map(|side| {
-        crate::wheel_rail_contact::steepest_contact_angle(geometry.as_ref(), side).unwrap_or(0.0)
-    });
-    if def.trucks.is_empty() {
-        return Err(invalid(
-            "trucks",
-            "at least one truck placement is needed".into(),
-        ));
-    }
-    let w = &def.wheelset;
-    let t = &def.truck;
-    let cb = &def.carbody;
-    let mass = |field: &str, weight: f64| -> Result<f64, VehicleError> {
-        Ok(c.pos(field, weight, Quantity::Force)? / g)
-    };
-    let b = c.pos("truck.half_wheelbase", t.half_wheelbase, Quantity::Length)?;
-    // a truck's name starts its bodies' and elements' channel names (`truck1.y`) and the
-    // `--set` paths (`trucks.truck1.station`): letters, digits, `_` and `-` only
-    for (i, p) in def.trucks.iter().enumerate() {
-        let ok = |ch: char| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-';
-        if p.name.is_empty() || !p.name.chars().all(ok) {
-            return Err(invalid(
-                &format!("trucks[{i}].name"),
-                format!(
-                    "{:?} must be a non-empty name of ASCII letters, digits, `_` and `-` (it \
-                     names the truck's channels and `--set` paths)",
-                    p.name
-                ),
-            ));
-        }
-        if let Some(j) = def.trucks[..i].iter().position(|q| q.name == p.name) {
-            return Err(invalid(
-                &format!("trucks[{i}].name"),
-                format!(
-                    "duplicate truck name: {:?} is already the name of trucks[{j}]",
-                    p.name
-                ),
-            ));
-        }
-    }
-    // trucks closer than a wheelbase would put wheelsets on top of each other
-    for (i, pi) in def.trucks.iter().enumerate() {
-        for (j, pj) in def.trucks.iter().enumerate().skip(i + 1) {
-            let gap = c.v(
-                &format!("trucks[{j}].station"),
-                pj.station,
-                Quantity::Length,
-            )? - c.v(
-                &format!("trucks[{i}].station"),
-                pi.station,
-                Quantity::Length,
-            )?;
-            if gap.is_nan() || gap.abs() < 2.0 * b {
-                return Err(invalid(
-                    &format!("trucks[{j}].station"),
-                    format!(
-                        "{} is closer to trucks[{i}] ({}) than the truck's wheelbase",
-                        pj.station, pi.station
-                    ),
-                ));
-            }
-        }
-    }
-    let h_tp = c.nonneg("truck.primary_height", t.primary_height, Quantity::Length)?;
-    let h_ts = c.nonneg(
-        "truck.secondary_height",
-        t.secondary_height,
-        Quantity::Length,
-    )?;
-    let h_cs = c.nonneg(
-        "carbody.height_above_secondary",
-        cb.height_above_secondary,
-        Quantity::Length,
-    )?;
-    let dp = c.pos(
-        "truck.primary.half_spacing",
-        t.primary.half_spacing,
-        Quantity::Length,
-    )?;
-    let ds = c.pos(
-        "truck.secondary.half_spacing",
-        t.secondary.half_spacing,
-        Quantity::Length,
-    )?;
+    let file = crate::topology::VehicleFile::Vehicle(def.clone());
+    let mut geometries = std::collections::BTreeMap::new();
+    geometries.insert(crate::topology::template::WHEELSET_TYPE.to_string(), geometry);
+    let vm = file.expand(path, &geometries)?;
+    build_model(&vm, &geometries, path, track, speed, s0, &opts)
+}
 
-    let mut mb = ModelBuilder::new(track, speed, s0).gravity(g);
-    // wheelsets first (truck couplings refer to them), then trucks, then the carbody
-    let ws_station = wheelset_stations(def, path)?;
-    let ws_names: Vec<(String, usize)> = (0..ws_station.len())
-        .map(|k| (format!("ws{}", k + 1), k / 2))
-        .collect();
-    let mut wheelsets = Vec::new();
-    for ((name, _), st) in ws_names.iter().zip(&ws_station) {
-        let i = mb.add_body(BodyDef {
-            name: name.clone(),
-            mass: mass("wheelset.weight", w.weight)?,
-            inertia: [
-                c.pos("wheelset.roll_inertia", w.roll_inertia, Quantity::Inertia)?,
-                c.pos("wheelset.spin_inertia", w.spin_inertia, Quantity::Inertia)?,
-                c.pos("wheelset.yaw_inertia", w.yaw_inertia, Quantity::Inertia)?,
-            ],
-            station: *st,
-            height: r0,
-            dofs: vec![Dir::Y, Dir::Yaw],
-            spin: true,
-            couplings: vec![],
-        });
-        wheelsets.push(i);
-    }
-    let mut trucks = Vec::new();
-    for (ti, p) in def.trucks.iter().enumerate() {
-        let st = c.v(
-            &format!("trucks[{ti}].station"),
-            p.station,
-            Quantity::Length,
-        )?;
-        let (wa, wb) = (&ws_names[2 * ti].0, &ws_names[2 * ti + 1].0);
-        let half = |d: Dir| CouplingDef {
-            dir: d,
-            terms: vec![
-                CouplingTerm {
-                    body: wa.clone(),
-                    dir: d,
-                    coef: 0.5,
-                },
-                CouplingTerm {
-                    body: wb.clone(),
-                    dir: d,
-                    coef: 0.5,
-                },
-            ],
-        };
-        let i = mb.add_body(BodyDef {
-            name: p.name.clone(),
-            mass: mass("truck.weight", t.weight)?,
-            inertia: [
-                c.pos("truck.roll_inertia", t.roll_inertia, Quantity::Inertia)?,
-                c.pos("truck.roll_inertia", t.roll_inertia, Quantity::Inertia)?,
-                c.pos("truck.yaw_inertia", t.yaw_inertia, Quantity::Inertia)?,
-            ],
-            station: st,
-            height: r0 + h_tp,
-            dofs: vec![Dir::Y, Dir::Yaw],
-            spin: false,
-            couplings: vec![half(Dir::Z), half(Dir::Roll)],
-        });
-        trucks.push(i);
-    }
-    // carbody
-    let n_trucks = def.trucks.len() as f64;
-    let carbody = mb.add_body(BodyDef {
-        name: "carbody".into(),
-        mass: mass("carbody.weight", cb.weight)?,
-        inertia: [
-            c.pos("carbody.roll_inertia", cb.roll_inertia, Quantity::Inertia)?,
-            c.pos("carbody.roll_inertia", cb.roll_inertia, Quantity::Inertia)?,
-            c.pos("carbody.yaw_inertia", cb.yaw_inertia, Quantity::Inertia)?,
-        ],
-        station: 0.0,
-        height: r0 + h_tp + h_ts + h_cs,
-        dofs: vec![Dir::Y, Dir::Yaw, Dir::Roll],
-        spin: false,
-        couplings: vec![CouplingDef {
-            dir: Dir::Z,
-            terms: def
-                .trucks
-                .iter()
-                .map(|p| CouplingTerm {
-                    body: p.name.clone(),
-                    dir: Dir::Z,
-                    coef: 1.0 / n_trucks,
-                })
-                .collect(),
-        }],
-    });
-    // suspension elements
-    let kpx = c.nonneg("truck.primary.kx", t.primary.kx, Quantity::Stiffness)?;
-    let cpx = c.nonneg("truck.primary.cx", t.primary.cx, Quantity::Damping)?;
-    let kpy = c.nonneg("truck.primary.ky", t.primary.ky, Quantity::Stiffness)?;
-    let cpy = c.nonneg("truck.primary.cy", t.primary.cy, Quantity::Damping)?;
-    let ksy = c.nonneg("truck.secondary.ky", t.secondary.ky, Quantity::Stiffness)?;
-    let csy = c.nonneg("truck.secondary.cy", t.secondary.cy, Quantity::Damping)?;
-    let ksz = c.nonneg("truck.secondary.kz", t.secondary.kz, Quantity::Stiffness)?;
-    let csz = c.nonneg("truck.secondary.cz", t.secondary.cz, Quantity::Damping)?;
-    let kb2 = c.nonneg(
-        "truck.interaxle.bending",
-        t.interaxle.bending,
-        Quantity::RotationalStiffness,
-    )?;
-    let cb2 = c.nonneg(
-        "truck.interaxle.bending_damping",
-        t.interaxle.bending_damping,
-        Quantity::RotationalDamping,
-    )?;
-    let ks2 = c.nonneg(
-        "truck.interaxle.shear",
-        t.interaxle.shear,
-        Quantity::Stiffness,
-    )?;
-    let cs2 = c.nonneg(
-        "truck.interaxle.shear_damping",
-        t.interaxle.shear_damping,
-        Quantity::Damping,
-    )?;
-    let mut elements: Vec<ElementDef> = Vec::new();
-    let mut sliders: Vec<SpringSliderDef> = Vec::new();
-    // steering gains: finite, and with the linkage they act through (B-19 offsets in series
-    // with k_b2, B-20 with k_s2): without it they would silently do nothing
-    for (name, gains) in [("g", &t.steering.g[..]), ("h", &t.steering.h[..])] {
-        if let Some((i, v)) = gains.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(invalid(
-                &format!("truck.steering.{name}[{i}]"),
-                format!("{v} is not finite"),
-            ));
-        }
-    }
-    if t.steering.g.iter().any(|&v| v != 0.0) && kb2 == 0.0 && cb2 == 0.0 {
-        return Err(invalid(
-            "truck.steering.g",
-            "curvature gains act through the interaxle bending linkage, but \
-             truck.interaxle.bending and bending_damping are both zero"
-                .into(),
-        ));
-    }
-    if t.steering.h.iter().any(|&v| v != 0.0) && ks2 == 0.0 && cs2 == 0.0 {
-        return Err(invalid(
-            "truck.steering.h",
-            "cant-deficiency gains act through the interaxle shear linkage, but \
-             truck.interaxle.shear and shear_damping are both zero"
-                .into(),
-        ));
-    }
-    for (ti, p) in def.trucks.iter().enumerate() {
-        let tn = p.name.as_str();
-        let st = c.v(
-            &format!("trucks[{ti}].station"),
-            p.station,
-            Quantity::Length,
-        )?;
-        let sigma = if st >= 0.0 { 1.0 } else { -1.0 };
-        let (wa, wb) = (ws_names[2 * ti].0.as_str(), ws_names[2 * ti + 1].0.as_str());
-        for (wn, x) in [(wa, b), (wb, -b)] {
-            for (side, s) in [("left", 1.0), ("right", -1.0)] {
-                elements.push(ElementDef::SpringDamper(SpringDamperDef {
-                    name: format!("{wn}.primary.{side}"),
-                    from: marker(tn, [x, s * dp, -h_tp]),
-                    to: marker(wn, [0.0, s * dp, 0.0]),
-                    k: [kpx, kpy, 0.0],
-                    c: [cpx, cpy, 0.0],
-                    preload: [0.0; 3],
-                    d0: [0.0; 3],
-                }));
-            }
-        }
-        for (side, s) in [("left", 1.0), ("right", -1.0)] {
-            elements.push(ElementDef::SpringDamper(SpringDamperDef {
-                name: format!("{tn}.secondary.{side}"),
-                from: marker(tn, [0.0, s * ds, h_ts]),
-                to: marker("carbody", [st, s * ds, -h_cs]),
-                k: [0.0, ksy, ksz],
-                c: [0.0, csy, csz],
-                preload: [0.0; 3],
-                d0: [0.0; 3],
-            }));
-        }
-        let gg = t.steering.g;
-        let hh = t.steering.h;
-        if kb2 > 0.0 || cb2 > 0.0 {
-            let (g1, g2, g3, g4, g5, g6) = (gg[0], gg[1], gg[2], gg[3], gg[4], gg[5]);
-            let mut terms = vec![
-                term(wa, Dir::Yaw, 1.0 - sigma * (g1 + g5)),
-                term(wb, Dir::Yaw, -1.0 - sigma * (g1 + g5)),
-            ];
-            let ylin = sigma * (g2 + g6) / b;
-            if ylin != 0.0 || g3 != 0.0 {
-                terms.push(term(wa, Dir::Y, -ylin - sigma * g3));
-                terms.push(term(wb, Dir::Y, ylin - sigma * g3));
-            }
-            if g1 + g2 + g4 != 0.0 {
-                terms.push(term("carbody", Dir::Yaw, 2.0 * sigma * (g1 + g2 + g4)));
-            }
-            if g4 - g5 - g6 != 0.0 {
-                terms.push(term(tn, Dir::Yaw, -2.0 * sigma * (g4 - g5 - g6)));
-            }
-            if g3 != 0.0 {
-                terms.push(term(tn, Dir::Y, 2.0 * sigma * g3));
-            }
-            elements.push(ElementDef::LinearCombination(LinearCombinationDef {
-                name: format!("{tn}.interaxle_bending"),
-                frame: tn.into(),
-                terms,
-                d0: 0.0,
-                k: kb2,
-                c: cb2,
-            }));
-        }
-        if ks2 > 0.0 || cs2 > 0.0 {
-            let (h1, h2, h3) = (hh[0], hh[1], hh[2]);
-            let mut terms = vec![
-                term(wa, Dir::Y, 1.0 - h1 - h3),
-                term(wb, Dir::Y, -1.0 - h1 - h3),
-                term(wa, Dir::Yaw, -b),
-                term(wb, Dir::Yaw, -b),
-            ];
-            if h1 + h2 != 0.0 {
-                // carbody lateral at the truck: centre of mass plus yaw lever
-                terms.push(term("carbody", Dir::Y, 2.0 * (h1 + h2)));
-                terms.push(term("carbody", Dir::Yaw, 2.0 * (h1 + h2) * st));
-            }
-            if h3 - h2 != 0.0 {
-                terms.push(term(tn, Dir::Y, 2.0 * (h3 - h2)));
-            }
-            elements.push(ElementDef::LinearCombination(LinearCombinationDef {
-                name: format!("{tn}.interaxle_shear"),
-                frame: tn.into(),
-                terms,
-                d0: 0.0,
-                k: ks2,
-                c: cs2,
-            }));
-        }
-        match t.secondary.yaw {
-            SecondaryYawDef::Friction {
-                breakaway,
-                band_slope,
-                rate,
-            } => elements.push(ElementDef::CoulombFriction(CoulombDef {
-                name: format!("{tn}.centre_plate"),
-                from: "carbody".into(),
-                to: tn.into(),
-                axis: Dir::Yaw,
-                breakaway: c.pos("truck.secondary.yaw.breakaway", breakaway, Quantity::Moment)?,
-                band_slope: c.pos(
-                    "truck.secondary.yaw.band_slope",
-                    band_slope,
-                    Quantity::RotationalDamping,
-                )?,
-                locate_kinks: opts.locate_friction_kinks,
-                rate,
-            })),
-            SecondaryYawDef::SpringSlider {
-                breakaway,
-                stiffness,
-                damping,
-            } => {
-                let (breakaway, stiffness, damping) =
-                    slider_values(&c, breakaway, stiffness, damping)?;
-                sliders.push(SpringSliderDef {
-                    name: format!("{tn}.centre_plate"),
-                    from: "carbody".into(),
-                    to: tn.into(),
-                    axis: Dir::Yaw,
-                    breakaway,
-                    stiffness,
-                    damping,
-                })
-            }
-            SecondaryYawDef::SpringDamper { stiffness, damping } => {
-                elements.push(ElementDef::RotationalSpringDamper(RotationalDef {
-                    name: format!("{tn}.secondary_yaw"),
-                    from: "carbody".into(),
-                    to: tn.into(),
-                    axis: Dir::Yaw,
-                    k: c.nonneg(
-                        "truck.secondary.yaw.stiffness",
-                        stiffness,
-                        Quantity::RotationalStiffness,
-                    )?,
-                    c: c.nonneg(
-                        "truck.secondary.yaw.damping",
-                        damping,
-                        Quantity::RotationalDamping,
-                    )?,
-                }))
-            }
-            SecondaryYawDef::Free => {}
-        }
-    }
-    let perr = |error: ModelError| VehicleError::Model {
-        path: path.to_path_buf(),
-        error,
-    };
-    for e in &elements {
-        let built = e.build(&mb).map_err(perr)?;
-        mb.add_force(built);
-    }
-    for d in &sliders {
-        let built = SpringSlider::new(d, &mb).map_err(perr)?;
-        mb.add_constraint(Box::new(built));
-    }
-    // wheel/rail contacts
-    let cd = &w.contact;
-    let coeffs = |field: &str, d: &CoefficientsDef| -> Result<CreepCoefficients, VehicleError> {
-        CreepCoefficients::new(
-            c.nonneg(&format!("{field}.f11"), d.f11, Quantity::Force)?,
-            c.nonneg(&format!("{field}.f12"), d.f12, Quantity::Moment)?,
-            c.nonneg(&format!("{field}.f22"), d.f22, Quantity::Moment)?
-                * c.v(&format!("{field}.f22"), 1.0, Quantity::Length)?,
-            c.nonneg(&format!("{field}.f33"), d.f33, Quantity::Force)?,
-        )
-        .map_err(|e| invalid(field, e.to_string()))
-    };
-    let n_star = c.pos(
-        "wheelset.contact.nominal_load",
-        cd.nominal_load,
-        Quantity::Force,
-    )?;
-    let tread = NominalPatch::new(
-        coeffs("wheelset.contact.tread", &cd.tread)?,
-        None,
-        n_star,
-        cd.load_scaling,
-    )
-    .map_err(|e| invalid("wheelset.contact.tread", e.to_string()))?;
-    let flange = NominalPatch::new(
-        coeffs("wheelset.contact.flange", &cd.flange)?,
-        None,
-        n_star,
-        cd.load_scaling,
-    )
-    .map_err(|e| invalid("wheelset.contact.flange", e.to_string()))?;
-    cd.creep_law
-        .validate()
-        .map_err(|e| invalid("wheelset.contact.creep_law", e.to_string()))?;
-    // the patches are built from the creep coefficients alone (no contact ellipse): a law that
-    // needs the ellipse (Polach with spin) would silently lose that part
-    if cd.creep_law.needs_ellipse() {
-        return Err(invalid(
-            "wheelset.contact.creep_law",
-            "this law needs the contact ellipse (Polach with spin), which the vehicle's \
-             contact patches do not carry (they are given by creep coefficients); use \
-             `spin: false` or another law"
-                .into(),
-        ));
-    }
-    for (f, v) in [
-        ("wheelset.contact.mu_tread", cd.mu_tread),
-        ("wheelset.contact.mu_flange", cd.mu_flange),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(invalid(f, format!("must be positive, got {v}")));
-        }
-    }
-    let total_weight = g * (mb.bodies().iter().map(|b| b.mass).sum::<f64>());
-    let params = WheelRailParams {
-        geometry: geometry.clone(),
-        creep: cd.creep_law,
-        tread_patch: tread,
-        flange_patch: flange,
-        mu_tread: cd.mu_tread,
-        mu_flange: cd.mu_flange,
-        rail_stiffness: c.pos("rails.stiffness", def.rails.stiffness, Quantity::Stiffness)?,
-        rail_damping: c.pos("rails.damping", def.rails.damping, Quantity::Damping)?,
-        drive_torque: c.v("wheelset.drive_torque", w.drive_torque, Quantity::Moment)?,
-        load_scale: total_weight / (2.0 * wheelsets.len() as f64),
-        flange_hertz: match cd.flange_contact {
-            FlangeContactDef::Rigid => None,
-            FlangeContactDef::Hertz { load, approach } => {
-                let n = c.pos(
-                    "wheelset.contact.flange_contact.load",
-                    load,
-                    Quantity::Force,
-                )?;
-                let d = c.pos(
-                    "wheelset.contact.flange_contact.approach",
-                    approach,
-                    Quantity::Length,
-                )?;
-                Some(n / d.powf(1.5))
-            }
+/// Build an expanded vehicle ([`crate::topology::build()`]), errors naming the file `path`.
+pub fn build_model(
+    vm: &crate::topology::VehicleModel,
+    geometries: &std::collections::BTreeMap<String, Arc<dyn WheelsetGeometry>>,
+    path: &FsPath,
+    track: Arc<dyn Path>,
+    speed: SpeedProfile,
+    s0: f64,
+    opts: &BuildOptions,
+) -> Result<(Model, VehicleParts), VehicleError> {
+    crate::topology::build(vm, geometries, track, speed, s0, opts).map_err(|e| match e {
+        crate::topology::BuildError::Geometry(message) => VehicleError::Geometry {
+            path: path.to_path_buf(),
+            message,
         },
-        gauge: opts.gauge.clone(),
-    };
-    let mut contacts = Vec::new();
-    for (k, &wi) in wheelsets.iter().enumerate() {
-        // the element's own index among the constraints: the centre plates' sliders, when
-        // there are any, come before the contacts
-        contacts.push(mb.add_constraint(Box::new(WheelRailContact::new(
-            format!("{}.contact", ws_names[k].0),
-            wi,
-            params.clone(),
-        ))));
-    }
-    let model = mb.build().map_err(perr)?;
-    let truck_of_wheelset = ws_names.iter().map(|(_, t)| *t).collect();
-    Ok((
-        model,
-        VehicleParts {
-            carbody,
-            trucks,
-            wheelsets,
-            contacts,
-            truck_of_wheelset,
-            r0,
-            flange_clearance: yfc,
-            gravity: g,
-            steepest_contact_angle: gamma_max,
-            nadal_limit: gamma_max
-                .map(|gm| crate::wheel_rail_contact::nadal_limit(gm, cd.mu_flange)),
+        crate::topology::BuildError::Model(error) => VehicleError::Model {
+            path: path.to_path_buf(),
+            error,
         },
-    ))
+    })
 }
 
 /// Initial ODE state: everything centred, wheelsets spinning at the pure-rolling rate for the
 /// initial speed.
 pub fn centred_state(model: &Model, parts: &VehicleParts, speed: f64) -> Vec<f64> {
     let mut x = vec![0.0; model.ode_len()];
-    for &w in &parts.wheelsets {
+    for (k, &w) in parts.wheelsets.iter().enumerate() {
         if let Some(i) = model.spin_index(w) {
-            x[i] = speed / parts.r0;
+            x[i] = speed / parts.wheel_radius[k];
         }
     }
     x

@@ -160,8 +160,8 @@ pub fn write_plan(
     for c in cases {
         if !model_files.contains_key(&c.model) {
             let def =
-                dycurv_rail::vehicle::load(&c.model).map_err(|e| CliError::Input(Box::new(e)))?;
-            let files = dycurv_rail::vehicle::input_files(&def, &c.model)
+                dycurv_rail::topology::VehicleFile::load(&c.model).map_err(|e| CliError::Input(Box::new(e)))?;
+            let files = def.input_files(&c.model)
                 .map_err(|e| CliError::Input(Box::new(e)))?;
             let files = files
                 .iter()
@@ -411,8 +411,8 @@ impl LoadedPlan {
         for m in models {
             let path = self.dir.join(m);
             let def =
-                dycurv_rail::vehicle::load(&path).map_err(|e| CliError::Input(Box::new(e)))?;
-            let files = dycurv_rail::vehicle::input_files(&def, &path)
+                dycurv_rail::topology::VehicleFile::load(&path).map_err(|e| CliError::Input(Box::new(e)))?;
+            let files = def.input_files(&path)
                 .map_err(|e| CliError::Input(Box::new(e)))?;
             for f in files {
                 let c = canonical(&f)?;
