@@ -32,7 +32,7 @@ step "formatting" cargo fmt --all --check
 step "clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
 step "tests" cargo test --workspace --quiet
 cp "$log" "$tests_log"
-# the README's study examples run as written (debug build, about 45 s together)
+# the study examples of docs/validation.md run as written (debug build, about 45 s together)
 for example in report_comparison spiral_length_study curvature_study; do
     step "example $example" cargo run --quiet --example "$example"
 done
