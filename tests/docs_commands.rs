@@ -66,7 +66,7 @@ const NOT_RUN: &[(&str, &str)] = &[
     ),
     (
         "cargo run --release --example ",
-        "the three study examples take tens of seconds; scripts/test-all.sh runs each as written",
+        "the three study examples take tens of seconds; scripts/test-all.sh runs each (debug build)",
     ),
     (
         "cargo bench ",
