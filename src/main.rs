@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use dycurv::commands::{
-    self, batch::BatchAction, batch::BatchCommand, CompareArgs, GeometryArgs, RunArgs,
+    self, batch::BatchAction, batch::BatchCommand, CompareArgs, ExpandArgs, GeometryArgs, RunArgs,
     StabilityArgs, SteadyArgs, TrackArgs,
 };
 use dycurv::error::CliError;
@@ -118,6 +118,11 @@ enum Command {
     /// out/stability
     Stability(StabilityArgs),
 
+    /// Print a vehicle file as the flat topology the program builds (SI): a report-car
+    /// template expanded into bodies, wheelsets and elements, a topology with its assemblies
+    /// placed and its names resolved. The text reads back as a vehicle file.
+    Expand(ExpandArgs),
+
     /// Run every model on every scenario, in parallel, and tabulate the results; or plan such a
     /// batch, run it in shards (on this machine or as a Slurm job array), and merge it.
     ///
@@ -162,6 +167,7 @@ fn check_inputs(command: &Command) -> Result<(), CliError> {
         }
         Command::Steady(a) => files.push(&a.model),
         Command::Stability(a) => files.push(&a.model),
+        Command::Expand(a) => files.push(&a.model),
         Command::Batch(b) => {
             let local = match &b.action {
                 Some(BatchAction::Plan(a)) => Some(a),
@@ -197,6 +203,7 @@ fn dispatch(command: &Command) -> Result<(), CliError> {
         Command::Compare(a) => commands::run::compare(a),
         Command::Steady(a) => commands::run::steady(a),
         Command::Stability(a) => commands::run::stability(a),
+        Command::Expand(a) => commands::expand::main(a),
         Command::Batch(b) => commands::run::batch(b),
     }
 }

@@ -14,6 +14,7 @@ use dycurv_multibody::units::{Quantity, UnitSystem};
 use crate::error::CliError;
 
 pub mod batch;
+pub mod expand;
 pub mod geometry;
 pub mod track;
 
@@ -567,6 +568,17 @@ pub struct StabilityArgs {
     /// `dycurv run --set`.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
     pub set: Vec<crate::simulation::overrides::Override>,
+}
+
+/// Arguments of `dycurv expand`: a vehicle file as the flat topology the program builds.
+#[derive(Debug, Clone, Args)]
+pub struct ExpandArgs {
+    /// Vehicle file (RON): a report-car template (`Vehicle(...)`) or a topology
+    /// (`Topology(...)`, in SI).
+    pub model: PathBuf,
+    /// Write the expansion to this file instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `dycurv geometry`: the wheel/rail contact-geometry preprocessor.

@@ -3,8 +3,8 @@
 
 use crate::vehicle::{RailsDef, WheelsetDef};
 use dycurv_multibody::elements::{
-    BumpStopDef, BushingDef, CoulombDef, LinearCombinationDef, RotationalDef, SpringDamperDef,
-    TableSpringDef,
+    BumpStopDef, BushingDef, CoulombDef, ElementDef, LinearCombinationDef, RotationalDef,
+    SpringDamperDef, TableSpringDef,
 };
 use dycurv_multibody::units::UnitSystem;
 use dycurv_multibody::{CouplingDef, Dir, SpringSliderDef};
@@ -49,10 +49,10 @@ pub struct BodyEntry {
     /// Role.
     pub role: Role,
     /// Mass (give this or `weight`).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass: Option<f64>,
     /// Weight (give this or `mass`); the mass is weight / gravity.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weight: Option<f64>,
     /// Moments of inertia about roll, pitch and yaw.
     pub inertia: [f64; 3],
@@ -128,6 +128,20 @@ impl ElementEntry {
             ElementEntry::BumpStop(d) => &d.name,
             ElementEntry::LinearCombination(d) => &d.name,
             ElementEntry::SpringSlider(d) => &d.name,
+        }
+    }
+}
+
+impl From<ElementDef> for ElementEntry {
+    fn from(d: ElementDef) -> Self {
+        match d {
+            ElementDef::SpringDamper(d) => ElementEntry::SpringDamper(d),
+            ElementDef::Bushing(d) => ElementEntry::Bushing(d),
+            ElementDef::RotationalSpringDamper(d) => ElementEntry::RotationalSpringDamper(d),
+            ElementDef::CoulombFriction(d) => ElementEntry::CoulombFriction(d),
+            ElementDef::TableSpring(d) => ElementEntry::TableSpring(d),
+            ElementDef::BumpStop(d) => ElementEntry::BumpStop(d),
+            ElementDef::LinearCombination(d) => ElementEntry::LinearCombination(d),
         }
     }
 }
