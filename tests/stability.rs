@@ -13,6 +13,7 @@ use std::process::Command;
 use std::sync::Arc;
 
 mod common;
+use common::wickens::{bisect, Wickens};
 use common::{conical_contact, wheelset_body};
 
 const R0: f64 = 0.46; // rolling radius (m)
@@ -102,64 +103,22 @@ fn model_max_re(v: f64) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// Coefficients `[a4, a3, a2, a1, a0]` of the characteristic polynomial of the classical
-/// linear equations (Wickens) of a conical wheelset with lateral and yaw springs, at speed `v`:
-///
-/// - `m y'' + 2 f11 ((1 + r0 lambda / a) y' / V - psi) + (k_y + W lambda / a) y = 0`
-/// - `I_z psi'' + 2 f33 a^2 psi' / V + 2 f33 a lambda y / r0 + k_psi psi = 0`
-///
-/// with `k_psi = 2 k_x d^2`. Included beyond the textbook form: the lateral slip of the contact
-/// point from the roll rate of the kinematic roll `phi = lambda y / a` (the `r0 lambda / a`
-/// term, which the report's creepage keeps, see `crates/rail/tests/wheelset.rs`), and the
-/// gravitational stiffness `W lambda / a` (0.1 % of `k_y` here, so its exact form does not
-/// matter). Spin creep coefficients are zero. The spin degree of freedom decouples at linear
-/// order: a spin-rate change gives equal longitudinal creep on both wheels (a net longitudinal
-/// force, no yaw moment), and the lateral/yaw motion gives antisymmetric creep (no spin torque,
-/// the mean rolling radius being `r0` for a cone).
-fn wickens_polynomial(v: f64) -> [f64; 5] {
-    let w = M * STANDARD_GRAVITY;
-    let iz = INERTIA[2];
-    let cy = 2.0 * F * (1.0 + R0 * LAMBDA / A) / v;
-    let ky = KY + w * LAMBDA / A;
-    let cpsi = 2.0 * F * A * A / v;
-    let kpsi = 2.0 * KX * D * D;
-    let kc = 2.0 * F * A * LAMBDA / R0;
-    // det [[m s^2 + cy s + ky, -2 f11], [kc, Iz s^2 + cpsi s + kpsi]]
-    [
-        M * iz,
-        M * cpsi + iz * cy,
-        M * kpsi + cy * cpsi + iz * ky,
-        cy * kpsi + cpsi * ky,
-        ky * kpsi + 2.0 * F * kc,
-    ]
-}
-
-/// Routh-Hurwitz for a quartic with positive coefficients: stable iff
-/// `a3 a2 a1 - a4 a1^2 - a3^2 a0 > 0`.
-fn hurwitz_margin(v: f64) -> f64 {
-    let [a4, a3, a2, a1, a0] = wickens_polynomial(v);
-    assert!([a4, a3, a2, a1, a0].iter().all(|&c| c > 0.0));
-    (a3 * a2 * a1 - a4 * a1 * a1 - a3 * a3 * a0) / (a3 * a2 * a1)
-}
-
-/// Bisection for the sign change of `f` (stable, f < 0 or margin > 0, at `lo`).
-fn bisect(mut lo: f64, mut hi: f64, stable: impl Fn(f64) -> bool) -> f64 {
-    assert!(stable(lo), "not stable at {lo}");
-    assert!(!stable(hi), "not unstable at {hi}");
-    while hi - lo > 1e-4 * hi {
-        let mid = 0.5 * (lo + hi);
-        if stable(mid) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
+/// The classical equations of this wheelset ([`common::wickens`]).
+const WICKENS: Wickens = Wickens {
+    m: M,
+    iz: INERTIA[2],
+    f: F,
+    ky: KY,
+    kx: KX,
+    d: D,
+    r0: R0,
+    a: A,
+    lambda: LAMBDA,
+};
 
 #[test]
 fn suspended_wheelset_critical_speed_matches_routh_hurwitz() {
-    let v_rh = bisect(1.0, 1000.0, |v| hurwitz_margin(v) > 0.0);
+    let v_rh = WICKENS.critical_speed();
     // the model's own critical speed, bracketed around the classical one
     let v_model = bisect(0.5 * v_rh, 2.0 * v_rh, |v| model_max_re(v) < 0.0);
     assert!(
@@ -168,7 +127,7 @@ fn suspended_wheelset_critical_speed_matches_routh_hurwitz() {
     );
 }
 
-/// The spin degree of freedom decouples at linear order (see [`wickens_polynomial`]): its mode
+/// The spin degree of freedom decouples at linear order (see [`common::wickens`]): its mode
 /// is the real eigenvalue of the uncoupled spin equation `I_y w' = -2 f33 r0^2 w / V`.
 #[test]
 fn spin_mode_is_the_uncoupled_one() {

@@ -1,6 +1,8 @@
 //! Set-up shared by the top-level integration tests (each test crate uses a part of it).
 #![allow(dead_code)]
 
+pub mod wickens;
+
 use dycurv_multibody::{BodyDef, Dir};
 use dycurv_rail::creep::{CreepCoefficients, CreepModel, LoadScaling, NominalPatch};
 use dycurv_rail::wheel_rail_contact::{ConicalGeometry, WheelRailParams};

@@ -46,9 +46,12 @@ pub enum VehicleFile {
 }
 
 /// The RON options vehicle files are read with: newtype variants may be written without
-/// their inner parentheses (`SpringDamper(name: ...)`, `Vehicle(name: ...)`).
+/// their inner parentheses (`SpringDamper(name: ...)`, `Vehicle(name: ...)`), and an optional
+/// value without `Some` (`mass: 1000.0`).
 pub fn ron_options() -> ron::Options {
-    ron::Options::default().with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES)
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES)
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
 }
 
 /// The error of `field` of the file at `path`.

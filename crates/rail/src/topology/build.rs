@@ -64,7 +64,21 @@ pub fn build(
             }),
         }));
     }
-    let total_weight = vm.gravity * def.bodies.iter().map(|b| b.mass).sum::<f64>();
+    // the weight the wheelsets carry: their own and that of every body whose height is free
+    // or coupled (a body fixed vertically, such as a frame moving with the track, is carried
+    // by the track frame, not by the wheels)
+    let carried = |b: &dycurv_multibody::BodyDef| {
+        vm.wheelsets.iter().any(|w| w.body == b.name)
+            || b.dofs.contains(&dycurv_multibody::Dir::Z)
+            || b.couplings.iter().any(|c| c.dir == dycurv_multibody::Dir::Z)
+    };
+    let total_weight = vm.gravity
+        * def
+            .bodies
+            .iter()
+            .filter(|b| carried(b))
+            .map(|b| b.mass)
+            .sum::<f64>();
     let registry = ContactFactory::new(
         &vm.wheelset_types,
         geometries,
