@@ -9,7 +9,9 @@ mod common;
 use common::wickens::{bisect, Wickens};
 
 fn model(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("models").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("models")
+        .join(name)
 }
 
 /// `models/single-wheelset.ron`: its linear critical speed, from the file through
@@ -45,4 +47,272 @@ fn single_wheelset_file_critical_speed_is_routh_hurwitz() {
         (v_file - v_rh).abs() < 0.01 * v_rh,
         "critical speed from the file {v_file} m/s vs Routh-Hurwitz {v_rh} m/s"
     );
+}
+
+/// The steady state of `file` in a right-hand curve of radius `r` (m) at bank angle `phi`
+/// (rad) and the speed of zero cant deficiency.
+fn steady(file: &str, r: f64, phi: f64) -> dycurv::simulation::steady::SteadySolution {
+    use dycurv::commands::CentrePlateArg;
+    use dycurv::simulation::steady::{solve_case, SteadyCase};
+    use dycurv_rail::track::{BankAxis, Hand};
+    let case = SteadyCase {
+        radius: r,
+        hand: Hand::Right,
+        speed: (dycurv_multibody::STANDARD_GRAVITY * r * phi)
+            .sqrt()
+            .max(1.0),
+        superelevation: phi,
+        bank_axis: BankAxis::CentreLine,
+        centre_plate: CentrePlateArg::Zero,
+        overrides: vec![],
+    };
+    solve_case(&model(file), &case).expect("steady state")
+}
+
+fn channel(s: &dycurv::simulation::steady::SteadySolution, name: &str) -> f64 {
+    let i = s
+        .channel_names
+        .iter()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no channel {name}"));
+    s.channels[i]
+}
+
+/// The wagon of `models/two-axle-wagon.ron` (SI), as the hand calculation uses it.
+mod wagon {
+    pub const G: f64 = dycurv_multibody::STANDARD_GRAVITY;
+    pub const M_WS: f64 = 1200.0;
+    pub const M_C: f64 = 20000.0;
+    /// Half wheelbase and the centre of gravity's station ahead of the mid-point (m).
+    pub const B: f64 = 4.5;
+    pub const E: f64 = 0.5;
+    pub const R0: f64 = 0.46;
+    pub const A: f64 = 0.75;
+    pub const LAMBDA: f64 = 0.2;
+    /// Creep coefficient `f11 = f33` at the nominal load `N_STAR` (N).
+    pub const F: f64 = 7.0e6;
+    pub const N_STAR: f64 = 50000.0;
+    pub const KY: f64 = 5.0e5;
+    /// Yaw stiffness of the two axle guides, `2 k_x d^2`.
+    pub const K_PSI: f64 = 2.0 * 5.0e7 * 1.0;
+
+    /// Axle load of the front and rear wheelset (N): its weight and the carbody's share by the
+    /// lever rule.
+    pub fn axle_loads() -> [f64; 2] {
+        [
+            M_WS * G + M_C * G * (B + E) / (2.0 * B),
+            M_WS * G + M_C * G * (B - E) / (2.0 * B),
+        ]
+    }
+}
+
+/// Static wheel loads of the two-axle wagon on (practically) straight track: each wheel
+/// carries half its axle's load, the axle load being the wheelset's weight plus the carbody's
+/// weight shared by the lever rule (front `(b + e) / 2b`, rear `(b - e) / 2b`).
+#[test]
+fn two_axle_wagon_static_wheel_loads_are_the_weight_shares() {
+    let s = steady("two-axle-wagon.ron", 1.0e6, 0.0);
+    let q = wagon::axle_loads();
+    for (k, ws) in ["ws1", "ws2"].iter().enumerate() {
+        for side in ["left", "right"] {
+            let v = channel(&s, &format!("{ws}.contact.{side}.vertical_force"));
+            let hand = q[k] / 2.0;
+            eprintln!("{ws} {side}: {v:.1} N, hand {hand:.1} N");
+            assert!(
+                (v - hand).abs() < 1e-3 * hand,
+                "{ws} {side} wheel load {v} N vs the weight share {hand} N"
+            );
+        }
+    }
+}
+
+/// The linear steady-curving solution of the wagon, by hand: unknowns the wheelsets' lateral
+/// offsets `y_i` and yaw angles `psi_i` relative to the track at their stations and the
+/// carbody's `y_c`, `psi_c` at its own (`s_i = x_i - e` the wheelsets' stations from the
+/// carbody's, `kappa` the curvature, zero cant deficiency so no lateral load). Deflections
+/// across the suspension, with the track's versine and heading between stations:
+/// `dy_i = y_i + kappa s_i^2 / 2 - y_c - s_i psi_c`, `dpsi_i = psi_i + kappa s_i - psi_c`.
+///
+/// - wheelset lateral: `c_s 2 f11_i psi_i - g_s Q_i (lambda / a) y_i - k_y dy_i = 0`
+/// - wheelset yaw: `-2 f33_i a (lambda y_i / r0 + a kappa) - k_psi dpsi_i = 0`
+/// - carbody lateral and yaw: `sum k_y dy_i = 0`, `sum (k_y s_i dy_i + k_psi dpsi_i) = 0`
+///
+/// The wheelset's lateral equation is the Newton-Euler balance of a wheelset whose height and
+/// roll follow the contacts (knife-edge rails at `+-a`, contact angle `delta = atan lambda` in
+/// the wheelset's frame, rolled by `phi = lambda y / a`): the normal forces carry its load and
+/// hold its roll moment, so the lateral creep force `F` acting `r0` below the axle shifts load
+/// between the wheels, and their normal forces' lateral components give
+/// `c_s = 1 / (cos delta (1 - r0 lambda / a))`; the centre's offset `y` from the contact
+/// points shifts load by `Q y / (a - r0 lambda)`, and the roll tilts the normals by `phi`,
+/// which together give the gravitational stiffness `g_s Q lambda / a` with
+/// `g_s = 1 / (1 - r0 lambda / a) + 1`. Creep coefficients at each wheel's normal load
+/// `N_i = Q_i / (2 cos delta)`, `f11 ~ N^(2/3)`, `f33 ~ N` (the file's `ReportA24`).
+fn wagon_hand_solution(kappa: f64) -> [f64; 6] {
+    use wagon::*;
+    let delta = LAMBDA.atan();
+    let cs = 1.0 / (delta.cos() * (1.0 - R0 * LAMBDA / A));
+    let gs = 1.0 / (1.0 - R0 * LAMBDA / A) + 1.0;
+    let q = axle_loads();
+    let s = [B - E, -B - E];
+    let mut m = [[0.0; 6]; 6];
+    let mut rhs = [0.0; 6];
+    for i in 0..2 {
+        let n = q[i] / (2.0 * delta.cos());
+        let f11 = F * (n / N_STAR).powf(2.0 / 3.0);
+        let f33 = F * (n / N_STAR);
+        let (iy, ip) = (2 * i, 2 * i + 1);
+        // wheelset lateral
+        m[iy][ip] += 2.0 * f11 * cs;
+        m[iy][iy] += -gs * q[i] * LAMBDA / A - KY;
+        m[iy][4] += KY;
+        m[iy][5] += KY * s[i];
+        rhs[iy] += KY * kappa * s[i] * s[i] / 2.0;
+        // wheelset yaw
+        m[ip][iy] += -2.0 * f33 * A * LAMBDA / R0;
+        m[ip][ip] += -K_PSI;
+        m[ip][5] += K_PSI;
+        rhs[ip] += 2.0 * f33 * A * A * kappa + K_PSI * kappa * s[i];
+        // carbody lateral
+        m[4][iy] += KY;
+        m[4][4] -= KY;
+        m[4][5] -= KY * s[i];
+        rhs[4] -= KY * kappa * s[i] * s[i] / 2.0;
+        // carbody yaw
+        m[5][iy] += KY * s[i];
+        m[5][4] -= KY * s[i];
+        m[5][5] -= KY * s[i] * s[i] + K_PSI;
+        m[5][ip] += K_PSI;
+        rhs[5] -= KY * kappa * s[i].powi(3) / 2.0 + K_PSI * kappa * s[i];
+    }
+    gauss(m, rhs)
+}
+
+/// Gaussian elimination with partial pivoting.
+fn gauss<const N: usize>(mut m: [[f64; N]; N], mut b: [f64; N]) -> [f64; N] {
+    for c in 0..N {
+        let p = (c..N)
+            .max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))
+            .unwrap();
+        m.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..N {
+            let f = m[r][c] / m[c][c];
+            for k in c..N {
+                m[r][k] -= f * m[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = [0.0; N];
+    for r in (0..N).rev() {
+        let s: f64 = (r + 1..N).map(|k| m[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / m[r][r];
+    }
+    x
+}
+
+/// Steady curving of the two-axle wagon in a 3000 m right-hand curve at zero cant deficiency:
+/// the wheelsets' lateral offsets and angles of attack from `dycurv steady`'s solver equal the
+/// hand solution ([`wagon_hand_solution`]) within 2 %.
+#[test]
+fn two_axle_wagon_steady_curving_is_the_hand_solution() {
+    let r = 3000.0;
+    let s = steady("two-axle-wagon.ron", r, 0.02);
+    // a right-hand curve: kappa < 0, the left rail outer
+    let hand = wagon_hand_solution(-1.0 / r);
+    for (k, w) in s.wheelsets.iter().enumerate() {
+        let (y, psi) = (s.outer_sign * hand[2 * k], s.outer_sign * hand[2 * k + 1]);
+        eprintln!(
+            "{}: offset {:.4} mm (hand {:.4}), angle of attack {:.4e} rad (hand {psi:.4e})",
+            w.name,
+            1e3 * w.lateral_excursion,
+            1e3 * y,
+            w.angle_of_attack
+        );
+        assert!(
+            (w.lateral_excursion - y).abs() < 0.02 * y.abs(),
+            "{}: offset {} m vs hand {y} m",
+            w.name,
+            w.lateral_excursion
+        );
+        assert!(
+            (w.angle_of_attack - psi).abs() < 0.02 * psi.abs(),
+            "{}: angle of attack {} rad vs hand {psi} rad",
+            w.name,
+            w.angle_of_attack
+        );
+    }
+}
+
+/// Every vehicle that exists only as a topology file runs end to end through `run`,
+/// `steady`, `stability` and `batch` (exit 0, the summary written).
+#[test]
+fn topology_files_run_end_to_end() {
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("new_vehicles");
+    let _ = std::fs::remove_dir_all(&tmp);
+    for m in ["single-wheelset", "two-axle-wagon"] {
+        let file = format!("models/{m}.ron");
+        let out = |what: &str| tmp.join(format!("{m}-{what}")).display().to_string();
+        let scenario = "models/scenarios/curve-entry-3000m.ron";
+        let commands: Vec<Vec<String>> = vec![
+            vec![
+                "run".into(),
+                file.clone(),
+                "--scenario".into(),
+                scenario.into(),
+                "--out".into(),
+                out("run"),
+            ],
+            vec![
+                "steady".into(),
+                file.clone(),
+                "--radius".into(),
+                "3000".into(),
+                "--cant-deficiency".into(),
+                "0".into(),
+                "--superelevation".into(),
+                "0.02rad".into(),
+                "--out".into(),
+                out("steady"),
+            ],
+            vec![
+                "stability".into(),
+                file.clone(),
+                "--speeds".into(),
+                "50,100".into(),
+                "--out".into(),
+                out("stability"),
+            ],
+            vec![
+                "batch".into(),
+                file.clone(),
+                "--scenarios".into(),
+                scenario.into(),
+                "--summary-only".into(),
+                "--out".into(),
+                out("batch"),
+            ],
+        ];
+        for args in commands {
+            let o = std::process::Command::new(env!("CARGO_BIN_EXE_dycurv"))
+                .current_dir(env!("CARGO_MANIFEST_DIR"))
+                .env("CI", "true")
+                .args(&args)
+                .output()
+                .expect("dycurv runs");
+            assert!(
+                o.status.success(),
+                "dycurv {}: {}",
+                args.join(" "),
+                String::from_utf8_lossy(&o.stderr)
+            );
+            assert!(
+                Path::new(args.last().unwrap())
+                    .join("manifest.json")
+                    .is_file(),
+                "dycurv {}: no manifest",
+                args.join(" ")
+            );
+        }
+    }
 }

@@ -41,7 +41,13 @@ fn run(model: &Path, out: &Path) -> (Value, String) {
         .current_dir(root())
         .args(["run"])
         .arg(model)
-        .args(["--units", "us", "--scenario", "models/scenarios/curve-entry-10deg.ron", "--out"])
+        .args([
+            "--units",
+            "us",
+            "--scenario",
+            "models/scenarios/curve-entry-10deg.ron",
+            "--out",
+        ])
         .arg(out)
         .output()
         .expect("dycurv runs");
@@ -80,7 +86,11 @@ fn diff(path: &str, a: &Value, b: &Value, out: &mut Vec<String>) {
         }
         (Value::Array(x), Value::Array(y)) => {
             if x.len() != y.len() {
-                out.push(format!("{path}: {} entries now, {} recorded", x.len(), y.len()));
+                out.push(format!(
+                    "{path}: {} entries now, {} recorded",
+                    x.len(),
+                    y.len()
+                ));
             }
             for (i, (v, w)) in x.iter().zip(y).enumerate() {
                 diff(&format!("{path}[{i}]"), v, w, out);
@@ -116,10 +126,7 @@ fn check(car: &str, summary: &Value, header: &str) {
 #[test]
 fn template_cars_reproduce_the_fixed_topology_builder() {
     for car in CARS {
-        let (summary, header) = run(
-            Path::new(&format!("models/{car}.ron")),
-            &out_dir(car),
-        );
+        let (summary, header) = run(Path::new(&format!("models/{car}.ron")), &out_dir(car));
         check(car, &summary, &header);
     }
 }
@@ -133,7 +140,11 @@ fn expansion_written_as_a_topology_file_runs_the_same() {
             .args(["expand", &format!("models/{car}.ron")])
             .output()
             .expect("dycurv expand runs");
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let text = String::from_utf8(out.stdout).unwrap();
         assert!(text.lines().any(|l| l.starts_with("Topology(")), "{text}");
         let file = root().join(format!("models/.expanded-{car}.ron"));

@@ -17,8 +17,8 @@ use crate::commands::SolverChoice;
 use crate::error::CliError;
 use dycurv_multibody::{consistent_dae_start, JacobianMode, MbsSystem, Model, Path as _};
 use dycurv_rail::irregular_track::IrregularTrack;
-use dycurv_rail::track::Track;
 use dycurv_rail::topology::VehicleFile;
+use dycurv_rail::track::Track;
 use dycurv_rail::vehicle::{self, BuildOptions, VehicleParts};
 use dycurv_solvers::{
     EventWindow, HybridModel, Options, SimResult, Solver, StateMut, StepSchedule, Tolerance,

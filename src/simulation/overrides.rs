@@ -278,7 +278,9 @@ pub fn apply(
         .map(|o| (o.path.as_str(), &o.value))
         .collect();
     Ok(match def {
-        VehicleFile::Vehicle(d) => VehicleFile::Vehicle(apply_to(d, &own, model, "", "the vehicle")?),
+        VehicleFile::Vehicle(d) => {
+            VehicleFile::Vehicle(apply_to(d, &own, model, "", "the vehicle")?)
+        }
         VehicleFile::Topology(d) => {
             VehicleFile::Topology(apply_to(d, &own, model, "", "the vehicle")?)
         }

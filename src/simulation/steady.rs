@@ -31,11 +31,11 @@ use crate::output::{Column, Figure, Panel, RunDir};
 use dycurv_multibody::equilibrium::{self, Equilibrium, EquilibriumOptions, Relaxation};
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{JacobianMode, MbsSystem, Path as _, SpeedProfile};
+use dycurv_rail::topology::{VehicleFile, VehicleModel};
 use dycurv_rail::track::{
     degree_chord_from_radius, radius_from_degree_chord, BankAxis, CurveRadius, Hand, Section,
     Superelevation, Track, TrackSpec,
 };
-use dycurv_rail::topology::{VehicleFile, VehicleModel};
 use dycurv_rail::vehicle::{self, BuildOptions, VehicleParts};
 use dycurv_solvers::{HybridOdeModel, Options, Solver, Tolerance};
 use serde_json::json;
@@ -260,8 +260,7 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
     // the banded friction law, which it is replaced by here (zero torque at rest, or T_o).
     let slider_replaced = vm.sliders_as_banded_friction(SLIDER_STEADY_BAND_WIDTH);
     // the car on `track`
-    let build_on =
-        |track: Arc<Track>| build_car(&vm, &geometries, vehicle_path, track, case.speed);
+    let build_on = |track: Arc<Track>| build_car(&vm, &geometries, vehicle_path, track, case.speed);
     // ... and on the case's curve scaled by the continuation parameter `p`
     let build = |p: f64| -> Result<(MbsSystem, VehicleParts), String> {
         build_on(Arc::new(track_for(case, p)?)).map_err(|e| e.to_string())
@@ -388,7 +387,8 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
         for side in ["left", "right"] {
             let w = get(&format!("{name}.contact.{side}.work"))?;
             work_vehicle += w;
-            if parts.truck_of_wheelset[k] == Some(0) {
+            // a vehicle without bogies: its wheelsets form one group, as in the run summary
+            if parts.truck_of_wheelset[k] == Some(0) || parts.trucks.is_empty() {
                 work_front_truck += w;
             }
         }

@@ -319,7 +319,10 @@ pub fn write_outputs_as(
         .max(from);
     let window = from..to;
 
-    let lat_ch = ch(run, &format!("{lead_ws}.contact.{outer_side}.lateral_force"))?;
+    let lat_ch = ch(
+        run,
+        &format!("{lead_ws}.contact.{outer_side}.lateral_force"),
+    )?;
     let lv_ch = ch(run, &format!("{lead_ws}.contact.{outer_side}.l_over_v"))?;
     let lat = series(run, |c, _| c[lat_ch]);
     let lv = series(run, |c, _| c[lv_ch]);

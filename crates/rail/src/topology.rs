@@ -24,8 +24,7 @@ pub use build::{build, BuildError};
 pub use conv::FieldError;
 pub use expand::{expand, VehicleModel, WheelsetInfo};
 pub use file::{
-    AssemblyDef, BodyEntry, ElementEntry, Placement, Replacement, Role, TopologyDef,
-    WheelsetEntry,
+    AssemblyDef, BodyEntry, ElementEntry, Placement, Replacement, Role, TopologyDef, WheelsetEntry,
 };
 
 use crate::vehicle::{self, GeometrySource, VehicleDef, VehicleError};
@@ -107,7 +106,13 @@ impl VehicleFile {
             VehicleFile::Vehicle(d) => d.gravity,
             VehicleFile::Topology(d) => d.gravity,
         };
-        expand::gravity(&conv::Conv { units: self.units() }, g).map_err(|e| field_error(path, e))
+        expand::gravity(
+            &conv::Conv {
+                units: self.units(),
+            },
+            g,
+        )
+        .map_err(|e| field_error(path, e))
     }
 
     /// Checks what [`crate::vehicle::check_secondary_yaw`] checks for a template (nothing for

@@ -556,7 +556,10 @@ pub fn input_files(def: &VehicleDef, path: &FsPath) -> Result<Vec<PathBuf>, Vehi
 
 /// The files a contact-geometry `source` of the vehicle file `path` reads: a geometry spec
 /// and its four profiles, or a functions file; none for a conical geometry.
-pub fn geometry_files(source: &GeometrySource, path: &FsPath) -> Result<Vec<PathBuf>, VehicleError> {
+pub fn geometry_files(
+    source: &GeometrySource,
+    path: &FsPath,
+) -> Result<Vec<PathBuf>, VehicleError> {
     let base = path.parent().unwrap_or(FsPath::new("."));
     Ok(match source {
         GeometrySource::Spec(p) => {
@@ -637,7 +640,8 @@ mod memo {
 /// rear: each truck's leading and trailing axle at `±b` from its centre. Wheelset `k` is named
 /// `ws{k+1}` and belongs to truck `k / 2`.
 pub fn wheelset_stations(def: &VehicleDef, path: &FsPath) -> Result<Vec<f64>, VehicleError> {
-    crate::topology::template::wheelset_stations(def).map_err(|e| crate::topology::field_error(path, e))
+    crate::topology::template::wheelset_stations(def)
+        .map_err(|e| crate::topology::field_error(path, e))
 }
 
 /// Build the model of a vehicle travelling along `track` at `speed`, its carbody centre at arc
@@ -655,7 +659,10 @@ pub fn build(
 ) -> Result<(Model, VehicleParts), VehicleError> {
     let file = crate::topology::VehicleFile::Vehicle(def.clone());
     let mut geometries = std::collections::BTreeMap::new();
-    geometries.insert(crate::topology::template::WHEELSET_TYPE.to_string(), geometry);
+    geometries.insert(
+        crate::topology::template::WHEELSET_TYPE.to_string(),
+        geometry,
+    );
     let vm = file.expand(path, &geometries)?;
     build_model(&vm, &geometries, path, track, speed, s0, &opts)
 }

@@ -159,9 +159,10 @@ pub fn write_plan(
     };
     for c in cases {
         if !model_files.contains_key(&c.model) {
-            let def =
-                dycurv_rail::topology::VehicleFile::load(&c.model).map_err(|e| CliError::Input(Box::new(e)))?;
-            let files = def.input_files(&c.model)
+            let def = dycurv_rail::topology::VehicleFile::load(&c.model)
+                .map_err(|e| CliError::Input(Box::new(e)))?;
+            let files = def
+                .input_files(&c.model)
                 .map_err(|e| CliError::Input(Box::new(e)))?;
             let files = files
                 .iter()
@@ -410,9 +411,10 @@ impl LoadedPlan {
         models.dedup();
         for m in models {
             let path = self.dir.join(m);
-            let def =
-                dycurv_rail::topology::VehicleFile::load(&path).map_err(|e| CliError::Input(Box::new(e)))?;
-            let files = def.input_files(&path)
+            let def = dycurv_rail::topology::VehicleFile::load(&path)
+                .map_err(|e| CliError::Input(Box::new(e)))?;
+            let files = def
+                .input_files(&path)
                 .map_err(|e| CliError::Input(Box::new(e)))?;
             for f in files {
                 let c = canonical(&f)?;

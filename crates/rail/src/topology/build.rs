@@ -70,7 +70,9 @@ pub fn build(
     let carried = |b: &dycurv_multibody::BodyDef| {
         vm.wheelsets.iter().any(|w| w.body == b.name)
             || b.dofs.contains(&dycurv_multibody::Dir::Z)
-            || b.couplings.iter().any(|c| c.dir == dycurv_multibody::Dir::Z)
+            || b.couplings
+                .iter()
+                .any(|c| c.dir == dycurv_multibody::Dir::Z)
     };
     let total_weight = vm.gravity
         * def
@@ -91,7 +93,11 @@ pub fn build(
     .registry();
     let builder = ModelBuilder::new(track, speed, s0).gravity(vm.gravity);
     let built = def.build(builder, &registry).map_err(BuildError::Model)?;
-    let body = |n: &str| built.body(n).expect("every body of the description is built");
+    let body = |n: &str| {
+        built
+            .body(n)
+            .expect("every body of the description is built")
+    };
     let frames: Vec<&str> = vm
         .roles
         .iter()

@@ -220,7 +220,11 @@ impl Walk {
                     format!(
                         "unknown assembly {:?} (the file's assemblies are: {})",
                         p.assembly,
-                        def.assemblies.keys().cloned().collect::<Vec<_>>().join(", ")
+                        def.assemblies
+                            .keys()
+                            .cloned()
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     ),
                 ));
             };
@@ -254,12 +258,19 @@ impl Walk {
 }
 
 /// `a` with the items of `replace` put in place of those of the same local name.
-fn replaced(a: &AssemblyDef, replace: &[Replacement], field: &str) -> Result<AssemblyDef, FieldError> {
+fn replaced(
+    a: &AssemblyDef,
+    replace: &[Replacement],
+    field: &str,
+) -> Result<AssemblyDef, FieldError> {
     let mut out = a.clone();
     for (i, r) in replace.iter().enumerate() {
         let f = format!("{field}.replace[{i}]");
         let missing = |n: &str| {
-            FieldError::new(&f, format!("the assembly has no item named {n:?} to replace"))
+            FieldError::new(
+                &f,
+                format!("the assembly has no item named {n:?} to replace"),
+            )
         };
         match r {
             Replacement::Body(b) => {
@@ -319,7 +330,11 @@ impl Names<'_> {
             };
             let key = &rest[open + 1..open + close];
             let value = if key == "name" {
-                placement_name("{name}", self.walk.scopes[self.scope].placement.as_deref(), field)?
+                placement_name(
+                    "{name}",
+                    self.walk.scopes[self.scope].placement.as_deref(),
+                    field,
+                )?
             } else {
                 self.local(key).ok_or_else(|| {
                     FieldError::new(
@@ -338,12 +353,13 @@ impl Names<'_> {
     fn marker(&self, m: &MarkerDef, field: &str, c: &Conv) -> Result<MarkerDef, FieldError> {
         let body = self.body(&m.body, &format!("{field}.body"))?;
         let mut pos = c.v3(&format!("{field}.pos"), m.pos, Quantity::Length)?;
-        if self.local(&placement_name(
-            &m.body,
-            self.walk.scopes[self.scope].placement.as_deref(),
-            field,
-        )?)
-        .is_none()
+        if self
+            .local(&placement_name(
+                &m.body,
+                self.walk.scopes[self.scope].placement.as_deref(),
+                field,
+            )?)
+            .is_none()
         {
             // a body outside the assembly: the position is given from the assembly's origin
             pos[0] += self.walk.scopes[self.scope].origin - self.stations[&body];
@@ -465,7 +481,10 @@ fn element(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec, Fie
             d.name = n.text(&d.name, &f("name"))?;
             d.frame = n.body(&d.frame, &f("frame"))?;
             let Some(lead) = d.terms.first().map(|t| t.dir) else {
-                return Err(FieldError::new(f("terms"), "a linear combination needs a term"));
+                return Err(FieldError::new(
+                    f("terms"),
+                    "a linear combination needs a term",
+                ));
             };
             d.terms = d
                 .terms
@@ -537,7 +556,11 @@ pub fn expand(
     }
     // wheelsets numbered front to rear
     let mut order: Vec<usize> = (0..walk.wheelsets.len()).collect();
-    order.sort_by(|&a, &b| walk.wheelsets[b].station.total_cmp(&walk.wheelsets[a].station));
+    order.sort_by(|&a, &b| {
+        walk.wheelsets[b]
+            .station
+            .total_cmp(&walk.wheelsets[a].station)
+    });
     let mut ws_names = vec![String::new(); order.len()];
     for (k, &i) in order.iter().enumerate() {
         ws_names[i] = format!("ws{}", k + 1);
@@ -644,7 +667,12 @@ pub fn expand(
             }
         };
         let mut inertia = [0.0; 3];
-        for (i, (v, d)) in e.inertia.iter().zip([Dir::Roll, Dir::Pitch, Dir::Yaw]).enumerate() {
+        for (i, (v, d)) in e
+            .inertia
+            .iter()
+            .zip([Dir::Roll, Dir::Pitch, Dir::Yaw])
+            .enumerate()
+        {
             inertia[i] = c.nonneg(&f(&format!("inertia[{i}]")), *v, Quantity::Inertia)?;
             if inertia[i] == 0.0 && e.free.contains(&d) {
                 return Err(FieldError::new(

@@ -71,7 +71,8 @@ fn wheelset_si(c: &Conv, w: &WheelsetDef) -> Result<WheelsetDef, FieldError> {
         Ok(CoefficientsDef {
             f11: c.v(&p("f11"), d.f11, Quantity::Force)?,
             f12: c.v(&p("f12"), d.f12, Quantity::Moment)?,
-            f22: c.v(&p("f22"), d.f22, Quantity::Moment)? * c.v(&p("f22"), 1.0, Quantity::Length)?,
+            f22: c.v(&p("f22"), d.f22, Quantity::Moment)?
+                * c.v(&p("f22"), 1.0, Quantity::Length)?,
             f33: c.v(&p("f33"), d.f33, Quantity::Force)?,
         })
     };
@@ -98,7 +99,11 @@ fn wheelset_si(c: &Conv, w: &WheelsetDef) -> Result<WheelsetDef, FieldError> {
             flange_contact: match cd.flange_contact {
                 FlangeContactDef::Rigid => FlangeContactDef::Rigid,
                 FlangeContactDef::Hertz { load, approach } => FlangeContactDef::Hertz {
-                    load: c.v("wheelset.contact.flange_contact.load", load, Quantity::Force)?,
+                    load: c.v(
+                        "wheelset.contact.flange_contact.load",
+                        load,
+                        Quantity::Force,
+                    )?,
                     approach: c.v(
                         "wheelset.contact.flange_contact.approach",
                         approach,
