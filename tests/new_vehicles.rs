@@ -250,10 +250,26 @@ fn two_axle_wagon_steady_curving_is_the_hand_solution() {
 fn topology_files_run_end_to_end() {
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("new_vehicles");
     let _ = std::fs::remove_dir_all(&tmp);
-    for m in ["single-wheelset", "two-axle-wagon"] {
+    // the vehicles without flanges on the gentle curve, those with them on the baseline entry
+    for (m, scenario, radius) in [
+        (
+            "single-wheelset",
+            "models/scenarios/curve-entry-3000m.ron",
+            "3000",
+        ),
+        (
+            "two-axle-wagon",
+            "models/scenarios/curve-entry-3000m.ron",
+            "3000",
+        ),
+        (
+            "bogie-car-vertical",
+            "models/scenarios/curve-entry-10deg.ron",
+            "175",
+        ),
+    ] {
         let file = format!("models/{m}.ron");
         let out = |what: &str| tmp.join(format!("{m}-{what}")).display().to_string();
-        let scenario = "models/scenarios/curve-entry-3000m.ron";
         let commands: Vec<Vec<String>> = vec![
             vec![
                 "run".into(),
@@ -314,5 +330,95 @@ fn topology_files_run_end_to_end() {
                 args.join(" ")
             );
         }
+    }
+}
+
+/// Damped frequencies (Hz) of the two-mass system `M q'' + C q' + K q = 0` (2 x 2), from the
+/// eigenvalues of its first-order form, the oscillatory ones in increasing order.
+fn two_mass_frequencies(m: [f64; 2], k: [[f64; 2]; 2], c: [[f64; 2]; 2]) -> Vec<f64> {
+    let mut a = nalgebra::Matrix4::<f64>::zeros();
+    a[(0, 2)] = 1.0;
+    a[(1, 3)] = 1.0;
+    for i in 0..2 {
+        for j in 0..2 {
+            a[(2 + i, j)] = -k[i][j] / m[i];
+            a[(2 + i, 2 + j)] = -c[i][j] / m[i];
+        }
+    }
+    let mut f: Vec<f64> = a
+        .complex_eigenvalues()
+        .iter()
+        .filter(|l| l.im > 0.0)
+        .map(|l| l.im / (2.0 * std::f64::consts::PI))
+        .collect();
+    f.sort_by(f64::total_cmp);
+    f
+}
+
+/// `models/bogie-car-vertical.ron`: its bounce and pitch modes, from the file through
+/// `dycurv stability`'s linearisation on straight track, have the damped frequencies of the
+/// two-mass formulas within 1 %:
+/// - carbody bounce with the frames bouncing in phase: masses `M_c` and `2 m_f`, stiffness
+///   `4 k_sz` across the secondary (two bogies, two sides) and `8 k_pz` under the frames
+///   (two bogies, four axle boxes), damping likewise;
+/// - carbody pitch with the frames bouncing in antiphase, in the coordinates `L theta` and
+///   `u` (`L` the bogie half-spacing): masses `J_c / L^2` and `2 m_f`, the same stiffnesses;
+/// - frame pitch (one degree of freedom): `J_f theta'' = -(4 k_pz b^2 + 4 k_px h_tp^2) theta`
+///   (the vertical springs at `+-b`, the longitudinal ones `h_tp` below the frame's centre of
+///   mass), damping `4 c_pz b^2 + 4 c_px h_tp^2`.
+///
+/// Lateral and vertical motions decouple on straight track (the car is symmetric).
+#[test]
+fn bogie_car_bounce_and_pitch_frequencies_are_the_two_mass_formulas() {
+    let (ksz, csz) = (297715.6, 5000.0);
+    let (kpz, cpz) = (1.0e6, 2000.0);
+    let (kpx, cpx, htp) = (1970176.9, 8376.9, 0.158496);
+    let (mc, jc, l) = (31837.648, 1214812.9, 7.239);
+    let (mf, jf, b) = (2130.5234, 1580.8837, 1.143);
+    let ks = [[4.0 * ksz, -4.0 * ksz], [-4.0 * ksz, 4.0 * ksz + 8.0 * kpz]];
+    let cs = [[4.0 * csz, -4.0 * csz], [-4.0 * csz, 4.0 * csz + 8.0 * cpz]];
+    let bounce = two_mass_frequencies([mc, 2.0 * mf], ks, cs);
+    let kp = [[4.0 * ksz, 4.0 * ksz], [4.0 * ksz, 4.0 * ksz + 8.0 * kpz]];
+    let cp = [[4.0 * csz, 4.0 * csz], [4.0 * csz, 4.0 * csz + 8.0 * cpz]];
+    let pitch = two_mass_frequencies([jc / (l * l), 2.0 * mf], kp, cp);
+    let k = 4.0 * kpz * b * b + 4.0 * kpx * htp * htp;
+    let c = 4.0 * cpz * b * b + 4.0 * cpx * htp * htp;
+    let zeta = c / (2.0 * (k * jf).sqrt());
+    let frame_pitch = (k / jf).sqrt() * (1.0 - zeta * zeta).sqrt() / (2.0 * std::f64::consts::PI);
+    let modes = modes_at(
+        &model("bogie-car-vertical.ron"),
+        5.0,
+        CentrePlateLinear::Sliding,
+        &[],
+    )
+    .expect("linearised");
+    // (closed form, the state that must dominate the model's mode)
+    let expected = [
+        (bounce[0], "carbody.z"),
+        (bounce[1], "truck"),
+        (pitch[0], "carbody.pitch"),
+        (pitch[1], "truck"),
+        (frame_pitch, "truck1.pitch"),
+    ];
+    for (f, state) in expected {
+        let m = modes
+            .modes
+            .iter()
+            .filter(|m| m.im > 0.0 && m.dominant.iter().take(2).any(|d| d.0.starts_with(state)))
+            .min_by(|a, b| {
+                (a.frequency_hz - f)
+                    .abs()
+                    .total_cmp(&(b.frequency_hz - f).abs())
+            })
+            .unwrap_or_else(|| panic!("no mode dominated by {state}"));
+        eprintln!(
+            "{state}: model {:.4} Hz, two-mass {f:.4} Hz",
+            m.frequency_hz
+        );
+        assert!(
+            (m.frequency_hz - f).abs() < 0.01 * f,
+            "{state}: {} Hz vs the two-mass formula's {f} Hz",
+            m.frequency_hz
+        );
     }
 }
