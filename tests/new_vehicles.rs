@@ -267,6 +267,11 @@ fn topology_files_run_end_to_end() {
             "models/scenarios/curve-entry-10deg.ron",
             "175",
         ),
+        (
+            "three-axle-bogie-car",
+            "models/scenarios/curve-entry-3000m.ron",
+            "3000",
+        ),
     ] {
         let file = format!("models/{m}.ron");
         let out = |what: &str| tmp.join(format!("{m}-{what}")).display().to_string();
@@ -283,7 +288,7 @@ fn topology_files_run_end_to_end() {
                 "steady".into(),
                 file.clone(),
                 "--radius".into(),
-                "3000".into(),
+                radius.into(),
                 "--cant-deficiency".into(),
                 "0".into(),
                 "--superelevation".into(),
@@ -420,5 +425,66 @@ fn bogie_car_bounce_and_pitch_frequencies_are_the_two_mass_formulas() {
             "{state}: {} Hz vs the two-mass formula's {f} Hz",
             m.frequency_hz
         );
+    }
+}
+
+/// `models/three-axle-bogie-car.ron`, statics: on (practically) straight track each bogie
+/// frame sinks by `s` and pitches by `t` on its three axles' vertical springs (per axle
+/// `K_o` outer, `K_m = K_o / 2` middle, at `x = +-b, 0`), a statically indeterminate support:
+/// `sum F_i = W_b` (the frame's weight and half the carbody's) and
+/// `sum F_i x_i = W_c / 2 e_s` (the secondary `e_s` ahead of the frame's centre), with
+/// `F_i = K_i (s + x_i t)` and the pitch also held by the longitudinal springs `h` below the
+/// frame's centre of mass: `t = (W_c / 2) e_s / (2 K_o b^2 + sum k_x h^2)`. Each axle's two
+/// wheels then carry its wheelset's weight and `F_i`.
+#[test]
+fn three_axle_bogie_load_distribution_is_the_hand_solution() {
+    let g = dycurv_multibody::STANDARD_GRAVITY;
+    let (m_ws, m_f, m_c) = (2000.0, 5000.0, 60000.0);
+    let (ko, km, b, e_s) = (2.0e6, 1.0e6, 2.0, 0.3);
+    let k_theta = 2.0 * ko * b * b + (4.0 * 5.0e6 + 2.0 * 1.0e4) * 0.2 * 0.2;
+    let w_b = m_f * g + m_c * g / 2.0;
+    let sag = w_b / (2.0 * ko + km);
+    let t = m_c * g / 2.0 * e_s / k_theta;
+    let s = steady("three-axle-bogie-car.ron", 1.0e6, 0.0);
+    // front bogie lead, mid, trail; the rear bogie mirrored (its secondary behind its centre)
+    let spring = [ko * (sag + b * t), km * sag, ko * (sag - b * t)];
+    let hand = [0, 1, 2, 2, 1, 0].map(|i| m_ws * g + spring[i]);
+    for (k, q) in hand.iter().enumerate() {
+        let ws = format!("ws{}", k + 1);
+        let axle = channel(&s, &format!("{ws}.contact.left.vertical_force"))
+            + channel(&s, &format!("{ws}.contact.right.vertical_force"));
+        eprintln!("{ws}: axle load {axle:.1} N, hand {q:.1} N");
+        assert!(
+            (axle - q).abs() < 1e-3 * q,
+            "{ws}: axle load {axle} N vs hand {q} N"
+        );
+    }
+}
+
+/// `models/three-axle-bogie-car.ron`, the middle axle's lateral play: within its bump stops it
+/// has no lateral spring and only soft yaw guides, so in a 1000 m curve at (nearly) zero speed
+/// it takes the offset of pure rolling, `y = a r0 / (lambda R)` towards the outer rail, within
+/// 1 %, its stop free (no force, the deflection inside the 10 mm clearance).
+#[test]
+fn three_axle_bogie_middle_axle_uses_its_lateral_play() {
+    let r = 1000.0;
+    let s = steady("three-axle-bogie-car.ron", r, 0.0);
+    let pure_rolling = 0.75 * 0.46 / (0.2 * r);
+    for mid in ["ws2", "ws5"] {
+        let w = s.wheelsets.iter().find(|w| w.name == mid).unwrap();
+        let force = channel(&s, &format!("{mid}.lateral_stop.force"));
+        let play = channel(&s, &format!("{mid}.lateral_stop.deflection"));
+        eprintln!(
+            "{mid}: offset {:.4} mm (pure rolling {:.4} mm), stop deflection {:.3} mm, force {force} N",
+            1e3 * w.lateral_excursion,
+            1e3 * pure_rolling,
+            1e3 * play
+        );
+        assert!(
+            (w.lateral_excursion - pure_rolling).abs() < 0.01 * pure_rolling,
+            "{mid}: offset {} m vs pure rolling {pure_rolling} m",
+            w.lateral_excursion
+        );
+        assert!(force == 0.0 && play.abs() < 0.01, "{mid}: stop engaged");
     }
 }
