@@ -154,3 +154,67 @@ fn expansion_written_as_a_topology_file_runs_the_same() {
         check(car, &summary, &header);
     }
 }
+
+/// The known defect of the fixed-topology builder: `VehicleParts.contacts` counted the contact
+/// elements before the stick-slip centre plates were added as constraint elements, so with
+/// `SpringSlider` plates the recorded indices pointed at the wrong elements. Now each index is
+/// the handle the model description returned for that wheelset's contact: with stick-slip
+/// plates (two extra constraint elements, one per truck) every recorded contact is the element
+/// of its own wheelset, whose outputs are the wheelset's contact channels of the model.
+#[test]
+fn contact_handles_point_at_each_wheelsets_contact_with_stick_slip_plates() {
+    use dycurv_rail::track::Track;
+    use dycurv_rail::vehicle::{self, BuildOptions, SecondaryYawDef};
+    let p = root().join("models/conventional-new-aar.ron");
+    let mut def = vehicle::load(&p).unwrap();
+    def.truck.secondary.yaw = SecondaryYawDef::SpringSlider {
+        breakaway: 7500.0,
+        stiffness: 5.0e6,
+        damping: 0.0,
+    };
+    let g = vehicle::contact_geometry(&def, &p).unwrap();
+    let track = std::sync::Arc::new(
+        Track::new(dycurv_rail::track::TrackSpec {
+            sections: vec![dycurv_rail::track::Section::Tangent { length: 500.0 }],
+            bank_axis: Default::default(),
+            alignment: None,
+            cross_level: None,
+            gauge: None,
+        })
+        .unwrap(),
+    );
+    let (m, parts) = vehicle::build(
+        &def,
+        &p,
+        g,
+        track,
+        dycurv_multibody::SpeedProfile::Constant(13.7),
+        100.0,
+        BuildOptions {
+            locate_friction_kinks: true,
+            gauge: None,
+        },
+    )
+    .unwrap();
+    // 4 contacts + 2 stick-slip plates are constraint elements
+    assert_eq!(m.n_constraints(), 6, "constraint elements");
+    assert_eq!(parts.contacts.len(), 4);
+    let names: Vec<&str> = m
+        .output_channels()
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    for (k, &ci) in parts.contacts.iter().enumerate() {
+        let ws = &parts.wheelset_names[k];
+        let element = m.constraint(ci);
+        assert_eq!(element.name(), format!("{ws}.contact"), "contact {k}");
+        // the element's own outputs are the model's channels of that wheelset's contact
+        for out in element.outputs() {
+            let channel = format!("{ws}.contact.{}", out.name);
+            assert!(
+                names.contains(&channel.as_str()),
+                "{channel} not in {names:?}"
+            );
+        }
+    }
+}
