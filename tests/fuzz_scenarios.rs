@@ -19,8 +19,11 @@ fn corpus() -> Vec<(String, String)> {
     for dir in ["models/scenarios", "tests/data"] {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
+            if !(p.is_file() && p.extension().is_some_and(|x| x == "ron")) {
+                continue;
+            }
             let text = std::fs::read_to_string(&p).unwrap();
-            if p.extension().is_some_and(|x| x == "ron") && text.contains("Scenario(") {
+            if text.contains("Scenario(") {
                 v.push((p.file_name().unwrap().to_string_lossy().into_owned(), text));
             }
         }

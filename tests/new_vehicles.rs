@@ -187,28 +187,14 @@ fn wagon_hand_solution(kappa: f64) -> [f64; 6] {
     gauss(m, rhs)
 }
 
-/// Gaussian elimination with partial pivoting.
-fn gauss<const N: usize>(mut m: [[f64; N]; N], mut b: [f64; N]) -> [f64; N] {
-    for c in 0..N {
-        let p = (c..N)
-            .max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))
-            .unwrap();
-        m.swap(c, p);
-        b.swap(c, p);
-        for r in c + 1..N {
-            let f = m[r][c] / m[c][c];
-            for k in c..N {
-                m[r][k] -= f * m[c][k];
-            }
-            b[r] -= f * b[c];
-        }
-    }
-    let mut x = [0.0; N];
-    for r in (0..N).rev() {
-        let s: f64 = (r + 1..N).map(|k| m[r][k] * x[k]).sum();
-        x[r] = (b[r] - s) / m[r][r];
-    }
-    x
+/// The solution of `m x = b` (LU with partial pivoting, nalgebra).
+fn gauss<const N: usize>(m: [[f64; N]; N], b: [f64; N]) -> [f64; N] {
+    let a = nalgebra::DMatrix::<f64>::from_fn(N, N, |i, j| m[i][j]);
+    let x = a
+        .lu()
+        .solve(&nalgebra::DVector::<f64>::from_column_slice(&b))
+        .expect("the hand system is regular");
+    std::array::from_fn(|i| x[i])
 }
 
 /// Steady curving of the two-axle wagon in a 3000 m right-hand curve at zero cant deficiency:

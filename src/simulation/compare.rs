@@ -403,7 +403,7 @@ fn build_system(
     vehicle_path: &Path,
     scn: &scenario::Scenario,
     locate_friction_kinks: bool,
-) -> Result<(MbsSystem, Vec<f64>, Arc<Track>), CliError> {
+) -> Result<(MbsSystem, Vec<StateGroup>, Arc<Track>), CliError> {
     let super::BuiltVehicle {
         mut model,
         parts,
@@ -411,11 +411,12 @@ fn build_system(
         ..
     } = super::build_vehicle(vehicle_path, scn, locate_friction_kinks)?;
     let x0 = super::start_state(&mut model, &parts, scn.speed)?;
+    let groups = state_groups(&model, &parts);
     let mut sys = MbsSystem::new(model, JacobianMode::Dense);
     sys.model_mut()
         .init_modes(0.0, &x0)
         .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
-    Ok((sys, x0, track))
+    Ok((sys, groups, track))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -595,34 +596,66 @@ fn run_reference(
 // Stiffness
 // ---------------------------------------------------------------------------------------
 
-/// Kind of mode, from the state group dominating its eigenvector.
-fn state_group(name: &str) -> (String, String) {
-    let base = name.strip_suffix("_dot").unwrap_or(name);
-    let (body, rest) = base.split_once('.').unwrap_or((base, ""));
-    let kind = if rest == "spin_rate" {
-        "wheelset spin".to_string()
-    } else if rest.starts_with("contact.rail_") {
-        "rail lateral".to_string()
-    } else if body.starts_with("ws") {
-        match rest {
-            "y" => "wheelset lateral".into(),
-            "yaw" => "wheelset yaw".into(),
-            r => format!("wheelset {r}"),
+/// A state's group: the kind of mode it belongs to and its body.
+type StateGroup = (String, String);
+
+/// The group (mode kind, body) of every ODE state, from the vehicle's typed parts: its
+/// wheelsets, trucks (bogie frames) and carbody, the wheelsets' spins and the rails of their
+/// contacts; any other state is its own group, named by the state.
+fn state_groups(
+    m: &dycurv_multibody::Model,
+    parts: &dycurv_rail::vehicle::VehicleParts,
+) -> Vec<StateGroup> {
+    let names = m.state_names();
+    let n = m.ode_len();
+    let mut groups: Vec<StateGroup> = names[..n]
+        .iter()
+        .map(|s| {
+            let base = s.strip_suffix("_dot").unwrap_or(s);
+            (base.to_string(), base.to_string())
+        })
+        .collect();
+    let role = |b: usize| -> Option<&'static str> {
+        if parts.wheelsets.contains(&b) {
+            Some("wheelset")
+        } else if parts.trucks.contains(&b) {
+            Some("truck")
+        } else if parts.carbody == Some(b) {
+            Some("carbody")
+        } else {
+            None
         }
-    } else if body.starts_with("truck") {
-        match rest {
-            "y" => "truck lateral".into(),
-            r => format!("truck {r}"),
-        }
-    } else if body == "carbody" {
-        match rest {
-            "y" => "carbody lateral".into(),
-            r => format!("carbody {r}"),
-        }
-    } else {
-        base.to_string()
     };
-    (kind, body.to_string())
+    for (b, body) in m.bodies().iter().enumerate() {
+        let name = &body.def.name;
+        for d in dycurv_multibody::Dir::ALL {
+            let kind = match (role(b), d) {
+                (Some(r), dycurv_multibody::Dir::Y) => format!("{r} lateral"),
+                (Some(r), d) => format!("{r} {}", d.name()),
+                (None, d) => format!("{name}.{}", d.name()),
+            };
+            for i in [m.q_index(b, d), m.u_index(b, d)].into_iter().flatten() {
+                groups[i] = (kind.clone(), name.clone());
+            }
+        }
+        if let Some(i) = m.spin_index(b) {
+            groups[i] = ("wheelset spin".into(), name.clone());
+        }
+    }
+    // the rails of each contact: its own states up to the next element's
+    for (k, &ci) in parts.contacts.iter().enumerate() {
+        let Some(start) = m.own_state_index(ci) else {
+            continue;
+        };
+        let end = (ci + 1..m.n_constraints())
+            .filter_map(|e| m.own_state_index(e))
+            .next()
+            .unwrap_or(n);
+        for g in groups.iter_mut().take(end.min(n)).skip(start) {
+            *g = ("rail lateral".into(), parts.wheelset_names[k].clone());
+        }
+    }
+    groups
 }
 
 /// One eigenvalue of a linearisation with its mode label and RK4 bound.
@@ -752,8 +785,7 @@ fn stiffness_along_run(
     times: &[f64],
 ) -> Result<Vec<StiffnessInstant>, CliError> {
     let scn = &reference.scenario;
-    let (mut sys, _, track) = build_system(vehicle_path, scn, false)?;
-    let names = sys.model().state_names();
+    let (mut sys, state_group, track) = build_system(vehicle_path, scn, false)?;
     let n = sys.model().ode_len();
     let band_rate = friction_band_rate(vehicle_path, &scn.overrides)?;
     let mut out = Vec::with_capacity(times.len());
@@ -798,10 +830,10 @@ fn stiffness_along_run(
             // group shares of the eigenvector
             let mut groups: Vec<((String, String), f64)> = Vec::new();
             let mut total = 0.0;
-            for (i, name) in names.iter().enumerate().take(n) {
+            for (i, group) in state_group.iter().enumerate().take(n) {
                 let w = u[(i, j)].norm().powi(2);
                 total += w;
-                let g = state_group(name);
+                let g = group.clone();
                 match groups.iter_mut().find(|(k, _)| *k == g) {
                     Some((_, v)) => *v += w,
                     None => groups.push((g, w)),

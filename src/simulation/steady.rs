@@ -303,55 +303,58 @@ pub fn solve_case(vehicle_path: &Path, case: &SteadyCase) -> Result<SteadySoluti
     let mut breakaway_guards = Vec::new();
     if case.centre_plate == CentrePlateArg::Breakaway {
         for (name, st) in &plates {
-            let sign = if kappa * st > 0.0 { "+" } else { "-" };
-            breakaway_guards.push(format!("{name}: reaches {sign}breakaway"));
+            let which = usize::from(kappa * st <= 0.0);
+            eo.initial_transitions.push(equilibrium::GuardRef {
+                element: name.clone(),
+                guard: dycurv_multibody::elements::REACHES_BREAKAWAY[which].to_string(),
+            });
         }
-        eo.initial_transitions = breakaway_guards.clone();
+        breakaway_guards = eo
+            .initial_transitions
+            .iter()
+            .map(ToString::to_string)
+            .collect();
     }
-    let (mut sys, eq) =
-        equilibrium::solve_continuation(|p| build(p).map(|(s, _)| s), 0.0, &x0, &eo).map_err(
-            |e| {
-                // the case's lateral acceleration ratio V^2/(g R) shows at a glance a case
-                // beyond any equilibrium (a rail vehicle overturns where its unbalance reaches
-                // half its contact base over its centre-of-gravity height, of order 0.5)
-                let mut context = format!(
-                    "steady state of {} (R = {:.2} m, V = {:.3} m/s, bank {:.3} deg; \
+    let (mut sys, eq) = equilibrium::solve_continuation(
+        |p| build(p).map(|(s, _)| s),
+        0.0,
+        &x0,
+        &eo,
+    )
+    .map_err(|e| {
+        // the case's lateral acceleration ratio V^2/(g R) shows at a glance a case
+        // beyond any equilibrium (a rail vehicle overturns where its unbalance reaches
+        // half its contact base over its centre-of-gravity height, of order 0.5)
+        let mut context = format!(
+            "steady state of {} (R = {:.2} m, V = {:.3} m/s, bank {:.3} deg; \
                      V^2/(g R) = {:.3})",
-                    vehicle_path.display(),
-                    case.radius,
-                    case.speed,
-                    case.superelevation.to_degrees(),
-                    case.speed * case.speed / (parts.gravity * case.radius)
-                );
-                // a wheel lifting off on the way: say where, in the case's own terms (the
-                // continuation scales curvature and bank together, so the cant deficiency
-                // grows in proportion to its parameter)
-                if let equilibrium::EquilibriumError::Stalled {
-                    parameter, last, ..
-                } = &e
-                {
-                    if last
-                        .to_string()
-                        .contains(dycurv_rail::wheel_rail_contact::LIFT_OFF)
-                    {
-                        let g = parts.gravity;
-                        let phi_d =
-                            case.speed * case.speed / (g * case.radius) - case.superelevation;
-                        context.push_str(&format!(
-                            ": a wheel lifts off at a cant deficiency of about {:.2} deg \
+            vehicle_path.display(),
+            case.radius,
+            case.speed,
+            case.superelevation.to_degrees(),
+            case.speed * case.speed / (parts.gravity * case.radius)
+        );
+        // a wheel lifting off on the way: say where, in the case's own terms (the
+        // continuation scales curvature and bank together, so the cant deficiency
+        // grows in proportion to its parameter)
+        if let equilibrium::EquilibriumError::Stalled { parameter, .. } = &e {
+            if e.limit().map(|l| l.code) == Some(dycurv_rail::wheel_rail_contact::LIFT_OFF_LIMIT) {
+                let g = parts.gravity;
+                let phi_d = case.speed * case.speed / (g * case.radius) - case.superelevation;
+                context.push_str(&format!(
+                    ": a wheel lifts off at a cant deficiency of about {:.2} deg \
                              ({:.1} % of the way from the tangent to this case): beyond it \
                              the wheel leaves its rail, the onset of overturning",
-                            (parameter * phi_d).to_degrees(),
-                            100.0 * parameter
-                        ));
-                    }
-                }
-                CliError::Solver {
-                    context,
-                    source: Box::new(e),
-                }
-            },
-        )?;
+                    (parameter * phi_d).to_degrees(),
+                    100.0 * parameter
+                ));
+            }
+        }
+        CliError::Solver {
+            context,
+            source: Box::new(e),
+        }
+    })?;
     // outputs at the solution
     let n = sys.model().ode_len();
     let mut dx = vec![0.0; n];

@@ -10,6 +10,7 @@ use crate::output::RunDir;
 use crate::output::{Column, TimeHistory};
 use crate::output::{Figure, Panel};
 use dycurv_multibody::units::{Quantity, UnitSystem};
+use dycurv_rail::wheel_rail_contact::{wheel_modes, ContactGuard, Side};
 use serde::Serialize;
 use std::ops::Range;
 
@@ -430,44 +431,42 @@ pub fn write_outputs_as(
     let mut events = Vec::new();
     for e in &run.result.events {
         for g in &e.guards {
-            let Some((elem, what)) = g.name.split_once(": ") else {
+            // typed: the owning component is a wheelset's contact, its tag the contact guard
+            let Some(owner) = g.owner else { continue };
+            let Some(k) = run
+                .parts
+                .contact_components
+                .iter()
+                .position(|&c| c == owner.component)
+            else {
                 continue;
             };
-            let Some(ws) = elem.strip_suffix(".contact") else {
+            let Some(guard) = ContactGuard::from_tag(owner.tag) else {
                 continue;
             };
-            let wheel = if what.starts_with("left") {
-                "left"
-            } else {
-                "right"
-            };
-            let seg = |label: &str| -> String {
-                let key = format!("{elem}:");
-                let Some(pos) = label.find(&key) else {
-                    return String::new();
-                };
-                let rest = &label[pos + key.len()..];
-                let parts: Vec<&str> = rest.split_whitespace().take(2).collect();
-                let mine = if wheel == "left" {
-                    parts.first()
-                } else {
-                    parts.get(1)
-                };
-                mine.map(|s| s.trim_start_matches(['L', 'R']).to_string())
+            let side = guard.side();
+            let wheel = side.name();
+            let wheel_mode = |modes: &[u32]| -> String {
+                modes
+                    .get(owner.component)
+                    .map(|&m| {
+                        let (l, r) = wheel_modes(m);
+                        if side == Side::Left { l } else { r }.label().to_string()
+                    })
                     .unwrap_or_default()
             };
             events.push(ContactEvent {
                 t: e.t,
                 s: f(run.lead_s(e.t) - spiral_start, Quantity::Length),
-                wheelset: ws.into(),
+                wheelset: run.parts.wheelset_names[k].clone(),
                 wheel: wheel.into(),
                 wheel_role: if wheel == outer_side {
                     "outer".into()
                 } else {
                     "inner".into()
                 },
-                from: seg(&e.mode_before),
-                to: seg(&e.mode_after),
+                from: wheel_mode(&e.modes_before),
+                to: wheel_mode(&e.modes_after),
             });
         }
     }

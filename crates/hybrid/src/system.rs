@@ -24,6 +24,47 @@ pub enum EvalError {
     Recoverable(String),
     /// The run cannot continue (SUNDIALS: return value < 0).
     Fatal(String),
+    /// The model left the range in which it is valid (a wheel lifting off a model that
+    /// assumes continuous contact, say): the run cannot continue, and the cause is a typed
+    /// [`ValidityLimit`] a caller can match on, not a message to be parsed. Treated as
+    /// [`EvalError::Fatal`] by the solvers.
+    Limit(Box<ValidityLimit>),
+}
+
+/// Which limit of its validity a model reached: a code defined by the component that reports
+/// it (a plug-in crate publishes its codes as constants), with the component's index in the
+/// model's own numbering (as [`SwitchOwner::component`]) and a message for people.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidityLimit {
+    /// The limit, compared by value ([`LimitCode`]).
+    pub code: LimitCode,
+    /// Index of the component that reached it, if the model numbers its components.
+    pub component: Option<usize>,
+    /// What happened, in words.
+    pub message: String,
+}
+
+/// A limit's identity: the domain that defines it (the plug-in's name) and a number within it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct LimitCode {
+    /// The defining domain, e.g. `"wheel-rail"`.
+    pub domain: &'static str,
+    /// The code within the domain.
+    pub code: u32,
+}
+
+impl EvalError {
+    /// The validity limit this error reports, if it is one.
+    pub fn limit(&self) -> Option<&ValidityLimit> {
+        match self {
+            EvalError::Limit(l) => Some(l),
+            _ => None,
+        }
+    }
+    /// Whether the solver may retry with a smaller step.
+    pub fn is_recoverable(&self) -> bool {
+        matches!(self, EvalError::Recoverable(_))
+    }
 }
 
 impl fmt::Display for EvalError {
@@ -31,6 +72,7 @@ impl fmt::Display for EvalError {
         match self {
             EvalError::Recoverable(m) => write!(f, "recoverable evaluation failure: {m}"),
             EvalError::Fatal(m) => write!(f, "evaluation failure: {m}"),
+            EvalError::Limit(l) => write!(f, "evaluation failure: {}", l.message),
         }
     }
 }
@@ -69,6 +111,21 @@ pub struct SwitchInfo {
     pub name: String,
     /// Which crossing fires the event.
     pub direction: Direction,
+}
+
+/// Where a switching function comes from, in the model's own numbering: which component (an
+/// element of a multibody model, say) owns it, its index in that component's list, and the
+/// component's own code for what it guards ([`HybridModel::switch_owner`]). With it an event
+/// record says which component changed mode and why without its name being parsed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SwitchOwner {
+    /// The owning component, indexing [`HybridModel::component_modes`].
+    pub component: usize,
+    /// Index of the switching function within the component's current list.
+    pub local: usize,
+    /// The component's code for what the switching function guards (its meaning is the
+    /// component's; 0 where it defines none).
+    pub tag: u32,
 }
 
 /// Which form of the state a transition acts on.
@@ -169,6 +226,16 @@ pub trait HybridModel {
     fn mode_label(&self) -> String {
         String::from("continuous")
     }
+    /// Which component owns switching function `i` of the current mode, if the model numbers
+    /// its components (default: none).
+    fn switch_owner(&self, _i: usize) -> Option<SwitchOwner> {
+        None
+    }
+    /// The discrete mode of each component, in the numbering of [`SwitchOwner::component`]
+    /// (default: empty, a model without numbered components).
+    fn component_modes(&self) -> Vec<u32> {
+        Vec::new()
+    }
     /// Apply the transition for the switching functions in `fired` (indices into the
     /// current mode's list), at time `t`, possibly resetting or projecting the state.
     ///
@@ -223,7 +290,7 @@ pub trait HybridModel {
 }
 
 /// Inside an `impl HybridModel for Wrapper` block: forward every query of [`HybridModel`]
-/// (`num_switches`, `switch_info`, `mode_label`, `mode_class`, `stop_times`,
+/// (`num_switches`, `switch_info`, `mode_label`, `switch_owner`, `component_modes`, `mode_class`, `stop_times`,
 /// `jumps_at_stop_times`) to the wrapped model `self.$inner`, leaving `transition` (the one
 /// method that wrappers adapt: converting the state, refreshing a cache) to the block.
 #[macro_export]
@@ -237,6 +304,12 @@ macro_rules! forward_hybrid_queries {
         }
         fn mode_label(&self) -> String {
             self.$inner.mode_label()
+        }
+        fn switch_owner(&self, i: usize) -> Option<$crate::SwitchOwner> {
+            self.$inner.switch_owner(i)
+        }
+        fn component_modes(&self) -> Vec<u32> {
+            self.$inner.component_modes()
         }
         fn mode_class(&self) -> usize {
             self.$inner.mode_class()

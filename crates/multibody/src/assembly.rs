@@ -791,6 +791,12 @@ impl HybridModel for MbsSystem {
     fn mode_label(&self) -> String {
         self.model.mode_label()
     }
+    fn switch_owner(&self, i: usize) -> Option<dycurv_hybrid::SwitchOwner> {
+        Some(self.model.switch_owner(i))
+    }
+    fn component_modes(&self) -> Vec<u32> {
+        self.model.component_modes()
+    }
     fn mode_class(&self) -> usize {
         self.model.mode_class()
     }

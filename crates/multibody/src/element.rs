@@ -476,6 +476,10 @@ pub struct ElementSwitch {
     pub name: String,
     /// Crossing direction that fires.
     pub direction: Direction,
+    /// The element's own code for what the switch guards, reported with every event it fires
+    /// ([`dycurv_hybrid::SwitchOwner::tag`]) so that a caller knows what happened without
+    /// parsing the name; 0 where the element defines none.
+    pub tag: u32,
 }
 
 /// A force element: produces loads from the motion; may have discrete modes whose switching

@@ -511,6 +511,10 @@ impl ForceElement for Bushing {
     }
 }
 
+/// Names of the breakaway switches of the friction elements ([`CoulombFriction`] in its band
+/// mode, [`crate::SpringSlider`] sticking): the friction reaches `+T_o`, resp. `-T_o`.
+pub const REACHES_BREAKAWAY: [&str; 2] = ["reaches +breakaway", "reaches -breakaway"];
+
 /// Coulomb friction (force along or torque about one axis) with a linear viscous band at the
 /// origin (report eq. B-29): `T = k_o w` for `|w| < T_o / k_o`, `T = T_o sign(w)` beyond, where
 /// `w` is the relative rate of `to` with respect to `from`; the torque on `to` is `-T`.
@@ -669,9 +673,10 @@ impl ForceElement for Coulomb {
         let s = |n: &str| ElementSwitch {
             name: n.into(),
             direction: Direction::Falling,
+            tag: 0,
         };
         match mode {
-            BAND => vec![s("reaches +breakaway"), s("reaches -breakaway")],
+            BAND => vec![s(REACHES_BREAKAWAY[0]), s(REACHES_BREAKAWAY[1])],
             SAT_POS => vec![s("re-enters band from +")],
             _ => vec![s("re-enters band from -")],
         }
@@ -1020,6 +1025,7 @@ impl ForceElement for BumpStop {
         let s = |n: &str| ElementSwitch {
             name: n.into(),
             direction: Direction::Falling,
+            tag: 0,
         };
         match mode {
             0 => vec![s("closes +"), s("closes -")],

@@ -57,6 +57,7 @@
 //! equilibrium iteration only cycles through), and Newton's method resumes from its end.
 
 use crate::assembly::MbsSystem;
+use crate::Model;
 use dycurv_hybrid::{Direction, EvalError, HybridModel, HybridOdeModel, OdeModel, StateMut};
 use faer::linalg::solvers::Solve;
 use faer::Mat;
@@ -83,10 +84,9 @@ pub struct EquilibriumOptions {
     pub guard_tolerance: f64,
     /// Names of elements whose modes are held: their guards are not checked.
     pub frozen_elements: Vec<String>,
-    /// Switching functions (full names, `"element: guard"`) fired once through the model's
-    /// transition before the first solve of [`solve_continuation`]; their elements are then
-    /// frozen.
-    pub initial_transitions: Vec<String>,
+    /// Switching functions fired once through the model's transition before the first solve
+    /// of [`solve_continuation`]; their elements are then frozen.
+    pub initial_transitions: Vec<GuardRef>,
     /// First continuation step in the parameter (0 < step <= 1).
     pub first_step: f64,
     /// Smallest continuation step before giving up.
@@ -95,6 +95,36 @@ pub struct EquilibriumOptions {
     /// otherwise stall (the step below `min_step`); `None`: not tried. The model's path must
     /// extend far enough for the bodies to travel that long.
     pub relaxation: Option<Relaxation>,
+}
+
+/// One switching function of one element: the element's name and the switch's name within
+/// it ([`crate::ElementSwitch::name`]), each an identifier compared whole. Shown as
+/// `"element: guard"`, the model's full name of the switch.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GuardRef {
+    /// The element's name.
+    pub element: String,
+    /// The switch's name within the element.
+    pub guard: String,
+}
+
+impl std::fmt::Display for GuardRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.element, self.guard)
+    }
+}
+
+/// The components ([`Model::switch_owner`]) of the elements named in `names`; a name no
+/// element has is an input error.
+fn frozen_components(m: &Model, names: &[String]) -> Result<Vec<usize>, EquilibriumError> {
+    names
+        .iter()
+        .map(|n| {
+            m.component_named(n).ok_or_else(|| {
+                EquilibriumError::Input(format!("no element named {n:?} to hold in its mode"))
+            })
+        })
+        .collect()
 }
 
 /// A time integrator as the continuation's last resort ([`Relaxation`]): integrates `model`
@@ -246,6 +276,18 @@ pub enum EquilibriumError {
     /// Bad options or state length.
     #[error("equilibrium input: {0}")]
     Input(String),
+}
+
+impl EquilibriumError {
+    /// The validity limit of the model behind this failure (a wheel lifting off, say), if a
+    /// model evaluation reported one, here or in the failure a stalled continuation ended on.
+    pub fn limit(&self) -> Option<&dycurv_hybrid::ValidityLimit> {
+        match self {
+            EquilibriumError::Eval { source, .. } => source.limit(),
+            EquilibriumError::Stalled { last, .. } => last.limit(),
+            _ => None,
+        }
+    }
 }
 
 /// Reduced-system layout of a model.
@@ -649,15 +691,11 @@ fn violated_guards(
     let mut g = vec![0.0; ns];
     sys.ode_switches(t, x, &mut g)
         .map_err(|source| EquilibriumError::Eval { parameter, source })?;
+    let frozen = frozen_components(sys.model(), &opts.frozen_elements)?;
     let mut out = Vec::new();
     for (i, v) in g.iter().enumerate() {
         let info = sys.switch_info(i);
-        let owner = info
-            .name
-            .split_once(": ")
-            .map(|(o, _)| o)
-            .unwrap_or(&info.name);
-        if opts.frozen_elements.iter().any(|f| f == owner) {
+        if frozen.contains(&sys.model().switch_owner(i).component) {
             continue;
         }
         let bad = match info.direction {
@@ -786,19 +824,17 @@ pub fn relax_with_events(
             "relaxation duration {duration} s must be positive"
         )));
     }
-    // the frozen elements' entries of the mode label (`name:mode`)
-    let held = |label: &str| -> Vec<String> {
-        label
-            .split_whitespace()
-            .filter(|w| frozen.iter().any(|f| w.starts_with(&format!("{f}:"))))
-            .map(String::from)
-            .collect()
+    // the frozen elements' modes
+    let components = frozen_components(sys.model(), frozen)?;
+    let held = |sys: &MbsSystem| -> Vec<u32> {
+        let modes = sys.model().component_modes();
+        components.iter().map(|&c| modes[c]).collect()
     };
-    let before = held(&sys.mode_label());
-    let mut model = HeldModes::new(sys, frozen);
+    let before = held(sys);
+    let mut model = HeldModes::new(sys, &components);
     let r = (relaxation.integrator)(&mut model, t, x, t + duration);
     drop(model);
-    let after = held(&sys.mode_label());
+    let after = held(sys);
     let failed = |why: String| EquilibriumError::NoConvergence {
         parameter,
         modes: sys.mode_label(),
@@ -808,24 +844,24 @@ pub fn relax_with_events(
     };
     if before != after {
         return Err(failed(format!(
-            " changed held modes {before:?} to {after:?}"
+            " changed the modes of held elements {frozen:?} from {before:?} to {after:?}"
         )));
     }
     *x = r.map_err(|e| failed(format!(": {e}")))?;
     Ok(())
 }
 
-/// `sys` with the switching functions of the elements named in `frozen` held at +1 (they never
+/// `sys` with the switching functions of the components in `frozen` held at +1 (they never
 /// fire), for [`relax_with_events`]; everything else forwarded.
 struct HeldModes<'a> {
     sys: &'a mut MbsSystem,
-    frozen: &'a [String],
+    frozen: &'a [usize],
     /// Indices of the held switching functions in the current mode.
     held: Vec<usize>,
 }
 
 impl<'a> HeldModes<'a> {
-    fn new(sys: &'a mut MbsSystem, frozen: &'a [String]) -> Self {
+    fn new(sys: &'a mut MbsSystem, frozen: &'a [usize]) -> Self {
         let mut m = HeldModes {
             sys,
             frozen,
@@ -838,11 +874,8 @@ impl<'a> HeldModes<'a> {
     fn refresh(&mut self) {
         self.held = (0..self.sys.num_switches())
             .filter(|&i| {
-                let name = self.sys.switch_info(i).name;
-                self.frozen.iter().any(|f| {
-                    name.strip_prefix(f.as_str())
-                        .is_some_and(|r| r.starts_with(": "))
-                })
+                self.frozen
+                    .contains(&self.sys.model().switch_owner(i).component)
             })
             .collect();
     }
@@ -1009,19 +1042,23 @@ where
             .map(|i| sys.switch_info(i).name)
             .collect();
         let mut fire = Vec::new();
-        for name in &opts.initial_transitions {
-            match available.iter().position(|a| a == name) {
+        for g in &opts.initial_transitions {
+            let m = sys.model();
+            let found = m.component_named(&g.element).and_then(|c| {
+                (0..m.n_switches()).find(|&i| {
+                    m.switch_owner(i).component == c && m.switch_local_name(i) == g.guard
+                })
+            });
+            match found {
                 Some(i) => fire.push(i),
                 None => {
                     return Err(EquilibriumError::UnknownGuard {
-                        name: name.clone(),
+                        name: g.to_string(),
                         available,
                     })
                 }
             }
-            if let Some((owner, _)) = name.split_once(": ") {
-                opts.frozen_elements.push(owner.to_string());
-            }
+            opts.frozen_elements.push(g.element.clone());
         }
         HybridModel::transition(&mut sys, t, &fire, StateMut::Ode(&mut x)).map_err(|source| {
             EquilibriumError::Eval {
@@ -1029,7 +1066,13 @@ where
                 source,
             }
         })?;
-        transitions.push((0.0, opts.initial_transitions.clone()));
+        transitions.push((
+            0.0,
+            opts.initial_transitions
+                .iter()
+                .map(ToString::to_string)
+                .collect(),
+        ));
     }
     let mut sol = solve(&mut sys, t, &x, &opts, 0.0)?;
     let mut evals = sol.evaluations;
@@ -1267,7 +1310,10 @@ mod tests {
         assert!(p * ps / K > gap, "closed at s = {ps}");
         // named inputs
         let bad = EquilibriumOptions {
-            initial_transitions: vec!["stop: nothing".into()],
+            initial_transitions: vec![GuardRef {
+                element: "stop".into(),
+                guard: "nothing".into(),
+            }],
             ..Default::default()
         };
         let err = solve_continuation(|s| Ok(spring_system(p * s, None)), 0.0, &x0, &bad);
@@ -1310,6 +1356,7 @@ mod tests {
             vec![ElementSwitch {
                 name: if mode == 0 { "y rises" } else { "y falls" }.into(),
                 direction: Direction::Falling,
+                tag: 0,
             }]
         }
         fn switch_values(&self, ctx: &EvalCtx<'_>, mode: u32, out: &mut [f64]) {

@@ -7,7 +7,7 @@ use crate::element::{
 };
 use crate::error::ModelError;
 use crate::path::{Path, SpeedProfile};
-use dycurv_hybrid::{EvalError, SwitchInfo};
+use dycurv_hybrid::{EvalError, SwitchInfo, SwitchOwner};
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -856,6 +856,57 @@ impl Model {
         }
     }
 
+    /// Owner of switching function `i`: its element as a component (force elements numbered
+    /// first, then constraint elements: [`Model::force_component`],
+    /// [`Model::constraint_component`]), its index in the element's list and the element's tag.
+    pub fn switch_owner(&self, i: usize) -> SwitchOwner {
+        let (src, s) = &self.switch_map[i];
+        let (component, local) = match *src {
+            SwitchSource::Force(e, k) => (self.force_component(e), k),
+            SwitchSource::Constraint(e, k) => (self.constraint_component(e), k),
+        };
+        SwitchOwner {
+            component,
+            local,
+            tag: s.tag,
+        }
+    }
+
+    /// The switch's own name within its element ([`crate::ElementSwitch::name`]; the full
+    /// name of [`Model::switch_info`] prefixes the element's name).
+    pub fn switch_local_name(&self, i: usize) -> &str {
+        &self.switch_map[i].1.name
+    }
+
+    /// Component number of the element named `name` (force elements first, then constraint
+    /// elements), if there is one.
+    pub fn component_named(&self, name: &str) -> Option<usize> {
+        if let Some(i) = self.forces.iter().position(|f| f.name() == name) {
+            return Some(self.force_component(i));
+        }
+        self.constraints
+            .iter()
+            .position(|c| c.elem.name() == name)
+            .map(|i| self.constraint_component(i))
+    }
+
+    /// Component number of force element `elem` (indexing [`Model::component_modes`]).
+    pub fn force_component(&self, elem: usize) -> usize {
+        elem
+    }
+
+    /// Component number of constraint element `elem` (indexing [`Model::component_modes`]).
+    pub fn constraint_component(&self, elem: usize) -> usize {
+        self.forces.len() + elem
+    }
+
+    /// The modes of every element as components: force elements, then constraint elements.
+    pub fn component_modes(&self) -> Vec<u32> {
+        let mut m = self.force_modes.clone();
+        m.extend_from_slice(&self.constraint_modes);
+        m
+    }
+
     /// Current modes of force elements and constraint elements.
     pub fn modes(&self) -> (Vec<u32>, Vec<u32>) {
         (self.force_modes.clone(), self.constraint_modes.clone())
@@ -1000,7 +1051,11 @@ impl Model {
             let c = &self.constraints[e];
             let own = &mut x[base + c.state_offset..base + c.state_offset + c.layout.states.len()];
             let mut m = self.constraint_modes[e];
-            let tr = c.elem.transition(&ctx, &mut m, &ks, own)?;
+            let component = self.forces.len() + e;
+            let tr = c
+                .elem
+                .transition(&ctx, &mut m, &ks, own)
+                .map_err(|err| with_component(err, component))?;
             self.constraint_modes[e] = m;
             out.mode_changed |= tr.mode_changed;
             out.state_changed |= tr.state_changed;
@@ -1400,5 +1455,17 @@ fn ctx_at<'a>(
         accel: speed.accel(t),
         gravity,
         bodies: kin,
+    }
+}
+
+/// A validity limit an element reported without knowing its place, given its component
+/// number ([`Model::switch_owner`]); other errors unchanged.
+fn with_component(err: EvalError, component: usize) -> EvalError {
+    match err {
+        EvalError::Limit(mut l) if l.component.is_none() => {
+            l.component = Some(component);
+            EvalError::Limit(l)
+        }
+        e => e,
     }
 }

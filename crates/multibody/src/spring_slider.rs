@@ -227,9 +227,13 @@ impl ConstraintElement for SpringSlider {
         let s = |n: &str| ElementSwitch {
             name: n.into(),
             direction: Direction::Falling,
+            tag: 0,
         };
         match mode {
-            STICK => vec![s("reaches +breakaway"), s("reaches -breakaway")],
+            STICK => vec![
+                s(crate::elements::REACHES_BREAKAWAY[0]),
+                s(crate::elements::REACHES_BREAKAWAY[1]),
+            ],
             SLIP_POS => vec![s("sticks from +")],
             _ => vec![s("sticks from -")],
         }

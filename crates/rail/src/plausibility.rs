@@ -474,7 +474,12 @@ mod tests {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "ron") {
-                let def = crate::vehicle::load(&p).unwrap();
+                // the checks are the report car's: templates only
+                let crate::topology::VehicleFile::Vehicle(def) =
+                    crate::topology::VehicleFile::load(&p).unwrap()
+                else {
+                    continue;
+                };
                 assert_eq!(check(&def), vec![], "{}", p.display());
                 n += 1;
             }

@@ -37,6 +37,8 @@ use std::sync::Arc;
 
 /// A vehicle file: the report's fixed-topology car (a template) or a topology.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+// one value per file read, never in bulk: the size difference does not matter
+#[allow(clippy::large_enum_variant)]
 pub enum VehicleFile {
     /// `Vehicle(...)`: the report's car, a template.
     Vehicle(VehicleDef),
@@ -51,6 +53,28 @@ pub fn ron_options() -> ron::Options {
     ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES)
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+}
+
+/// The first identifier of a RON text after its comments and `#![...]` attributes: the
+/// name of its outermost struct.
+fn outermost_name(text: &str) -> Option<&str> {
+    let mut rest = text;
+    loop {
+        rest = rest.trim_start();
+        if let Some(r) = rest.strip_prefix("//") {
+            rest = r.split_once('\n').map_or("", |(_, after)| after);
+        } else if let Some(r) = rest.strip_prefix("/*") {
+            rest = r.split_once("*/").map_or("", |(_, after)| after);
+        } else if let Some(r) = rest.strip_prefix("#!") {
+            rest = r.split_once(']').map_or("", |(_, after)| after);
+        } else {
+            break;
+        }
+    }
+    let end = rest
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .unwrap_or(rest.len());
+    (end > 0).then(|| &rest[..end])
 }
 
 /// The error of `field` of the file at `path`.
@@ -72,16 +96,27 @@ impl VehicleFile {
         Self::parse(&text, path)
     }
 
-    /// Parse the text of a vehicle file (`path` names it in errors).
+    /// Parse the text of a vehicle file (`path` names it in errors). The file's outermost
+    /// name says which form it is: a `Topology(...)` is read with [`ron_options`]; anything
+    /// else as a `Vehicle(...)` template with RON's default options, exactly as template
+    /// files have always been read (so `Some((a, b))` and `Polach((...))` keep their meaning).
     pub fn parse(text: &str, path: &Path) -> Result<VehicleFile, VehicleError> {
-        ron_options()
-            .from_str(text)
-            .map_err(|e| VehicleError::Syntax {
-                path: path.to_path_buf(),
-                line: e.span.start.line,
-                column: e.span.start.col,
-                message: e.code.to_string(),
-            })
+        let syntax = |e: ron::error::SpannedError| VehicleError::Syntax {
+            path: path.to_path_buf(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        };
+        if outermost_name(text) == Some("Topology") {
+            ron_options()
+                .from_str::<TopologyDef>(text)
+                .map(VehicleFile::Topology)
+                .map_err(syntax)
+        } else {
+            ron::from_str::<VehicleDef>(text)
+                .map(VehicleFile::Vehicle)
+                .map_err(syntax)
+        }
     }
 
     /// The file's unit system.
@@ -217,5 +252,21 @@ impl VehicleFile {
     ) -> Result<VehicleModel, VehicleError> {
         let t = self.topology(path, geometries)?;
         expand::expand(&t, geometries).map_err(|e| field_error(path, e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_outermost_name_follows_comments_and_attributes() {
+        assert_eq!(outermost_name("Vehicle(name: \"a\")"), Some("Vehicle"));
+        assert_eq!(
+            outermost_name("// a car\n/* block */\n#![enable(implicit_some)]\n  Topology(\n"),
+            Some("Topology")
+        );
+        assert_eq!(outermost_name("// only a comment"), None);
+        assert_eq!(outermost_name("(x: 1)"), None);
     }
 }

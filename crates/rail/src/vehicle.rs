@@ -438,6 +438,9 @@ pub struct VehicleParts {
     /// Index of each wheelset's contact element among the model's constraint elements
     /// ([`Model::constraint`], [`Model::constraint_mode`]), front first.
     pub contacts: Vec<usize>,
+    /// The same elements as components of the model's hybrid numbering
+    /// ([`Model::constraint_component`]), by which event records name their owners.
+    pub contact_components: Vec<usize>,
     /// Index into `trucks` of each wheelset's frame; `None` for a wheelset without one.
     pub truck_of_wheelset: Vec<Option<usize>>,
     /// Nominal rolling radius (m) of the leading wheelset.

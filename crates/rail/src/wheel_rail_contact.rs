@@ -40,7 +40,7 @@ use crate::creep::{
     contact_work, ContactFrame, CreepForces, CreepModel, Creepages, LoadedPatch, NominalPatch,
 };
 use crate::track::Track;
-use dycurv_hybrid::{Direction, EvalError, Transition};
+use dycurv_hybrid::{Direction, EvalError, LimitCode, Transition, ValidityLimit};
 use dycurv_multibody::{
     Algebraic, BodyLoads, ConstraintElement, ConstraintLayout, Dir, ElementSwitch, EvalCtx,
     OutputChannel, Quantity,
@@ -66,7 +66,8 @@ impl Side {
             Side::Right => -1.0,
         }
     }
-    fn name(self) -> &'static str {
+    /// `"left"` or `"right"`, as the output channels spell the wheel.
+    pub fn name(self) -> &'static str {
         match self {
             Side::Left => "left",
             Side::Right => "right",
@@ -192,8 +193,16 @@ pub fn steepest_contact_angle(geometry: &dyn WheelsetGeometry, side: Side) -> Op
 }
 
 /// The words of every lift-off message (the switching function's name and the error that
-/// ends the run), by which callers recognise a lift-off among failures.
+/// ends the run). Callers recognise a lift-off by its typed code, [`LIFT_OFF_LIMIT`], not by
+/// these words.
 pub const LIFT_OFF: &str = "unloads completely";
+
+/// The validity limit a rigid contact reports when a wheel lifts off
+/// ([`EvalError::Limit`]): continuous wheel/rail contact is the model's assumption.
+pub const LIFT_OFF_LIMIT: LimitCode = LimitCode {
+    domain: "wheel-rail",
+    code: 1,
+};
 
 /// Nadal's flange-climb limit of L/V, `(tan g - mu) / (1 + mu tan g)`, at contact angle `g`
 /// (rad) with friction `mu`: a wheel whose L/V exceeds it at that angle climbs. Not positive
@@ -282,7 +291,8 @@ impl WheelMode {
             WheelMode::Flange => 2,
         }
     }
-    fn label(self) -> &'static str {
+    /// Short label: `1pt` (tread), `2pt` (tread and flange), `flange`.
+    pub fn label(self) -> &'static str {
         match self {
             WheelMode::Tread => "1pt",
             WheelMode::TwoPoint => "2pt",
@@ -303,12 +313,18 @@ fn pack(l: WheelMode, r: WheelMode) -> u32 {
     l.code() + 3 * r.code()
 }
 
-/// What a switching function of a wheel guards.
+/// What a switching function of a wheel/rail contact guards: the element's event records
+/// carry it as their tag ([`ContactGuard::tag`], [`ContactGuard::from_tag`]), so a caller
+/// knows which wheel did what without parsing the switch's name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Guard {
+pub enum ContactGuard {
+    /// The tread-contact wheel reaches its flange clearance (two-point contact begins).
     Clearance(Side),
+    /// The flange's normal force falls to zero in two-point contact (back to the tread).
     FlangeLoad(Side),
+    /// The tread's normal force falls to zero in two-point contact (flange-only contact).
     TreadLoad(Side),
+    /// A flange-only wheel returns to its flange clearance (two-point contact again).
     ClearanceFromFlange(Side),
     /// The wheel's only contact patch unloads (single-point tread or flange-only contact):
     /// lift-off, which ends the run (continuous contact is a modelling assumption).
@@ -316,6 +332,46 @@ enum Guard {
     /// Compliant flange contact: the net excursion returns to the flange clearance (the
     /// flange's normal approach, and its force, fall to zero).
     FlangeOpens(Side),
+}
+
+impl ContactGuard {
+    /// The wheel it concerns.
+    pub fn side(self) -> Side {
+        match self {
+            ContactGuard::Clearance(s)
+            | ContactGuard::FlangeLoad(s)
+            | ContactGuard::TreadLoad(s)
+            | ContactGuard::ClearanceFromFlange(s)
+            | ContactGuard::Lift(s)
+            | ContactGuard::FlangeOpens(s) => s,
+        }
+    }
+    /// Its code as a switch tag: kind times two plus the side (left 0, right 1), from 1.
+    pub fn tag(self) -> u32 {
+        let kind = match self {
+            ContactGuard::Clearance(_) => 0,
+            ContactGuard::FlangeLoad(_) => 1,
+            ContactGuard::TreadLoad(_) => 2,
+            ContactGuard::ClearanceFromFlange(_) => 3,
+            ContactGuard::Lift(_) => 4,
+            ContactGuard::FlangeOpens(_) => 5,
+        };
+        1 + 2 * kind + u32::from(self.side() == Side::Right)
+    }
+    /// The guard of a switch tag ([`ContactGuard::tag`]); `None` for a tag it never gives.
+    pub fn from_tag(tag: u32) -> Option<Self> {
+        let t = tag.checked_sub(1)?;
+        let side = if t % 2 == 0 { Side::Left } else { Side::Right };
+        Some(match t / 2 {
+            0 => ContactGuard::Clearance(side),
+            1 => ContactGuard::FlangeLoad(side),
+            2 => ContactGuard::TreadLoad(side),
+            3 => ContactGuard::ClearanceFromFlange(side),
+            4 => ContactGuard::Lift(side),
+            5 => ContactGuard::FlangeOpens(side),
+            _ => return None,
+        })
+    }
 }
 
 /// The wheel/rail contact element of one wheelset.
@@ -457,15 +513,15 @@ impl WheelRailContact {
 
     /// Guards of `mode` (at most two per wheel), without allocating: the array and the
     /// number of entries in use.
-    fn guards(&self, mode: u32) -> ([Guard; 4], usize) {
+    fn guards(&self, mode: u32) -> ([ContactGuard; 4], usize) {
         let (ml, mr) = wheel_modes(mode);
-        let mut g = [Guard::Clearance(Side::Left); 4];
+        let mut g = [ContactGuard::Clearance(Side::Left); 4];
         let mut n = 0;
         for (side, m) in [(Side::Left, ml), (Side::Right, mr)] {
             // in two-point contact each patch has its own guard; a wheel lifts off only
             // from a single patch
             if m != WheelMode::TwoPoint {
-                g[n] = Guard::Lift(side);
+                g[n] = ContactGuard::Lift(side);
                 n += 1;
             }
             if self.p.geometry.flange_clearance(side).is_none() {
@@ -473,20 +529,20 @@ impl WheelRailContact {
             }
             match m {
                 WheelMode::Tread => {
-                    g[n] = Guard::Clearance(side);
+                    g[n] = ContactGuard::Clearance(side);
                     n += 1;
                 }
                 WheelMode::TwoPoint => {
                     g[n] = if self.p.flange_hertz.is_some() {
-                        Guard::FlangeOpens(side)
+                        ContactGuard::FlangeOpens(side)
                     } else {
-                        Guard::FlangeLoad(side)
+                        ContactGuard::FlangeLoad(side)
                     };
-                    g[n + 1] = Guard::TreadLoad(side);
+                    g[n + 1] = ContactGuard::TreadLoad(side);
                     n += 2;
                 }
                 WheelMode::Flange => {
-                    g[n] = Guard::ClearanceFromFlange(side);
+                    g[n] = ContactGuard::ClearanceFromFlange(side);
                     n += 1;
                 }
             }
@@ -1220,21 +1276,21 @@ impl ConstraintElement for WheelRailContact {
             let (guards, ng) = self.guards(mode);
             for (i, g) in guards[..ng].iter().copied().enumerate() {
                 sw[i] = match g {
-                    Guard::Clearance(s) => {
+                    ContactGuard::Clearance(s) => {
                         self.p.geometry.flange_clearance(s).unwrap_or(f64::INFINITY)
                             - if s == Side::Left { el } else { -er }
                     }
-                    Guard::ClearanceFromFlange(s) | Guard::FlangeOpens(s) => {
+                    ContactGuard::ClearanceFromFlange(s) | ContactGuard::FlangeOpens(s) => {
                         (if s == Side::Left { el } else { -er })
                             - self.p.geometry.flange_clearance(s).unwrap_or(0.0)
                     }
-                    Guard::FlangeLoad(s) => {
+                    ContactGuard::FlangeLoad(s) => {
                         n[if s == Side::Left { LF } else { RF }] / self.p.load_scale
                     }
-                    Guard::TreadLoad(s) => {
+                    ContactGuard::TreadLoad(s) => {
                         n[if s == Side::Left { LT } else { RT }] / self.p.load_scale
                     }
-                    Guard::Lift(s) => {
+                    ContactGuard::Lift(s) => {
                         let (t, f) = if s == Side::Left { (LT, LF) } else { (RT, RF) };
                         (n[t] + n[f]) / self.p.load_scale
                     }
@@ -1329,24 +1385,29 @@ impl ConstraintElement for WheelRailContact {
             .iter()
             .map(|&g| {
                 let name = match g {
-                    Guard::Clearance(s) => format!("{} wheel reaches flange clearance", s.name()),
-                    Guard::FlangeLoad(s) => {
+                    ContactGuard::Clearance(s) => {
+                        format!("{} wheel reaches flange clearance", s.name())
+                    }
+                    ContactGuard::FlangeLoad(s) => {
                         format!("{} flange normal force falls to zero", s.name())
                     }
-                    Guard::TreadLoad(s) => format!("{} tread normal force falls to zero", s.name()),
-                    Guard::ClearanceFromFlange(s) => {
+                    ContactGuard::TreadLoad(s) => {
+                        format!("{} tread normal force falls to zero", s.name())
+                    }
+                    ContactGuard::ClearanceFromFlange(s) => {
                         format!("{} wheel returns to flange clearance", s.name())
                     }
-                    Guard::FlangeOpens(s) => format!(
+                    ContactGuard::FlangeOpens(s) => format!(
                         "{} flange normal force falls to zero (compliant flange: the net \
                          excursion returns to the clearance)",
                         s.name()
                     ),
-                    Guard::Lift(s) => format!("{} wheel {LIFT_OFF} (lift-off)", s.name()),
+                    ContactGuard::Lift(s) => format!("{} wheel {LIFT_OFF} (lift-off)", s.name()),
                 };
                 ElementSwitch {
                     name,
                     direction: Direction::Falling,
+                    tag: g.tag(),
                 }
             })
             .collect()
@@ -1368,7 +1429,7 @@ impl ConstraintElement for WheelRailContact {
         for &f in fired {
             let Some(g) = guards.get(f) else { continue };
             match *g {
-                Guard::Clearance(s) if self.p.flange_hertz.is_some() => {
+                ContactGuard::Clearance(s) if self.p.flange_hertz.is_some() => {
                     // compliant flange: its force grows from zero with the overlap, the rail
                     // keeps its own equation; no projection
                     if s == Side::Left {
@@ -1377,14 +1438,14 @@ impl ConstraintElement for WheelRailContact {
                         mr = WheelMode::TwoPoint
                     }
                 }
-                Guard::FlangeOpens(s) => {
+                ContactGuard::FlangeOpens(s) => {
                     if s == Side::Left {
                         ml = WheelMode::Tread
                     } else {
                         mr = WheelMode::Tread
                     }
                 }
-                Guard::TreadLoad(s) if self.p.flange_hertz.is_some() => {
+                ContactGuard::TreadLoad(s) if self.p.flange_hertz.is_some() => {
                     return Err(EvalError::Fatal(format!(
                         "{}: the {} wheel's tread unloads in two-point contact (the start of \
                          flange climb); the compliant flange contact does not follow a wheel \
@@ -1393,7 +1454,7 @@ impl ConstraintElement for WheelRailContact {
                         s.name(),
                     )));
                 }
-                Guard::Clearance(s) | Guard::ClearanceFromFlange(s) => {
+                ContactGuard::Clearance(s) | ContactGuard::ClearanceFromFlange(s) => {
                     let c = self.p.geometry.flange_clearance(s).unwrap_or(0.0);
                     let i = if s == Side::Left { 0 } else { 1 };
                     // project the rail onto the two-point constraint y_w - y_rail = +-y_fc
@@ -1411,7 +1472,7 @@ impl ConstraintElement for WheelRailContact {
                         mr = WheelMode::TwoPoint
                     }
                 }
-                Guard::FlangeLoad(s) => {
+                ContactGuard::FlangeLoad(s) => {
                     // release at zero flange force: wheel and rail part at zero relative
                     // speed, so place the rail MODE_CHANGE_GAP clear of the flange (else
                     // rounding decides whether tread contact finds itself at the flange)
@@ -1425,7 +1486,7 @@ impl ConstraintElement for WheelRailContact {
                         mr = WheelMode::Tread
                     }
                 }
-                Guard::TreadLoad(s) => {
+                ContactGuard::TreadLoad(s) => {
                     // the tread lifts at zero tread force: start flange-only contact
                     // MODE_CHANGE_GAP beyond the clearance, for the same reason
                     let c = self.p.geometry.flange_clearance(s).unwrap_or(0.0);
@@ -1438,15 +1499,19 @@ impl ConstraintElement for WheelRailContact {
                         mr = WheelMode::Flange
                     }
                 }
-                Guard::Lift(s) => {
-                    return Err(EvalError::Fatal(format!(
-                        "{}: the {} wheel {LIFT_OFF} (its normal force reaches zero: wheel \
-                         lift, the onset of overturning or derailment); continuous wheel/rail \
-                         contact is an assumption of this model, which cannot follow a wheel \
-                         off its rail",
-                        self.name,
-                        s.name(),
-                    )));
+                ContactGuard::Lift(s) => {
+                    return Err(EvalError::Limit(Box::new(ValidityLimit {
+                        code: LIFT_OFF_LIMIT,
+                        component: None,
+                        message: format!(
+                            "{}: the {} wheel {LIFT_OFF} (its normal force reaches zero: wheel \
+                             lift, the onset of overturning or derailment); continuous \
+                             wheel/rail contact is an assumption of this model, which cannot \
+                             follow a wheel off its rail",
+                            self.name,
+                            s.name(),
+                        ),
+                    })));
                 }
             }
         }

@@ -21,6 +21,7 @@ use dycurv_rail::contact_geometry::{compute, ContactFunctions, GeometrySpec};
 use dycurv_rail::profile::{Profile, ProfileKind};
 use dycurv_rail::simpack;
 use dycurv_rail::track::{Section, Track, TrackSpec};
+use dycurv_rail::topology::VehicleFile;
 use dycurv_rail::vehicle;
 
 mod fuzz_common;
@@ -98,12 +99,30 @@ fn vehicle_files() {
     let track = tangent();
     let target = |file: &str, bytes: &[u8]| {
         let p = scratch_file(file, bytes);
-        let Ok(def) = vehicle::load(&p) else { return };
-        let _ = dycurv_rail::plausibility::check(&def);
-        let _ = vehicle::wheelset_stations(&def, &p);
-        if let Ok(g) = vehicle::contact_geometry(&def, &p) {
+        let Ok(vf) = VehicleFile::load(&p) else { return };
+        let Some(def) = vf.template() else {
+            // a topology: expand and build what loads
+            if let Ok(geometries) = vf.geometries(&p) {
+                if let Ok(vm) = vf.expand(&p, &geometries) {
+                    let _ = vehicle::build_model(
+                        &vm,
+                        &geometries,
+                        &p,
+                        track.clone(),
+                        dycurv_multibody::SpeedProfile::Constant(13.7),
+                        0.0,
+                        &vehicle::BuildOptions::default(),
+                    );
+                }
+            }
+            let _ = std::fs::remove_file(&p);
+            return;
+        };
+        let _ = dycurv_rail::plausibility::check(def);
+        let _ = vehicle::wheelset_stations(def, &p);
+        if let Ok(g) = vehicle::contact_geometry(def, &p) {
             let _ = vehicle::build(
-                &def,
+                def,
                 &p,
                 g,
                 track.clone(),
@@ -117,16 +136,19 @@ fn vehicle_files() {
     // the shipped files load and build
     for (file, text) in &corpus {
         let p = scratch_file(file, text.as_bytes());
-        let def = vehicle::load(&p).unwrap_or_else(|e| panic!("{file}: {e}"));
-        let g = vehicle::contact_geometry(&def, &p).unwrap();
-        vehicle::build(
-            &def,
+        let vf = VehicleFile::load(&p).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let geometries = vf.geometries(&p).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let vm = vf
+            .expand(&p, &geometries)
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        vehicle::build_model(
+            &vm,
+            &geometries,
             &p,
-            g,
             track.clone(),
             dycurv_multibody::SpeedProfile::Constant(13.7),
             0.0,
-            vehicle::BuildOptions::default(),
+            &vehicle::BuildOptions::default(),
         )
         .unwrap_or_else(|e| panic!("{file}: {e}"));
     }

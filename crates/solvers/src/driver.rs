@@ -729,6 +729,7 @@ impl<'p> Run<'p> {
         }
         let t = eng.t();
         let mode_before = mode_label(eng);
+        let modes_before = component_modes(eng);
         let state_before = eng.y().to_vec();
         let tr = eng.transition(&[])?;
         if !(tr.mode_changed || tr.state_changed) {
@@ -740,6 +741,8 @@ impl<'p> Run<'p> {
             guards: Vec::new(),
             mode_before,
             mode_after: mode_label(eng),
+            modes_before,
+            modes_after: component_modes(eng),
             note: tr.note,
             mode_changed: tr.mode_changed,
             state_changed: tr.state_changed,
@@ -809,6 +812,8 @@ impl<'p> Run<'p> {
                 ));
             }
             let mode_before = mode_label(eng);
+            let modes_before = component_modes(eng);
+            let owners = switch_owners(eng, &fired);
             let state_before = eng.y().to_vec();
             let tr = match eng.transition(&fired) {
                 Ok(tr) => tr,
@@ -834,13 +839,17 @@ impl<'p> Run<'p> {
                 guards: fired
                     .iter()
                     .zip(&names)
-                    .map(|(&index, name)| FiredGuard {
+                    .zip(&owners)
+                    .map(|((&index, name), &owner)| FiredGuard {
                         index,
                         name: name.clone(),
+                        owner,
                     })
                     .collect(),
                 mode_before,
                 mode_after,
+                modes_before,
+                modes_after: component_modes(eng),
                 note: tr.note.clone(),
                 mode_changed: tr.mode_changed,
                 state_changed: tr.state_changed,
@@ -901,6 +910,22 @@ fn guard_names<E: Engine>(eng: &mut E, idx: &[usize]) -> Result<Vec<String>, Fai
     guarded_plain("switch_info", t, || {
         idx.iter().map(|&i| h.switch_info(i).name).collect()
     })
+}
+
+/// The owners of the fired switching functions (none where the model does not say, or its
+/// query panicked: an event record is never lost to a report query).
+fn switch_owners<E: Engine>(eng: &mut E, idx: &[usize]) -> Vec<Option<crate::SwitchOwner>> {
+    let h = eng.hybrid();
+    catch_unwind(AssertUnwindSafe(|| {
+        idx.iter().map(|&i| h.switch_owner(i)).collect()
+    }))
+    .unwrap_or_else(|_| vec![None; idx.len()])
+}
+
+/// Each component's mode (empty where the query panicked).
+fn component_modes<E: Engine>(eng: &mut E) -> Vec<u32> {
+    let h = eng.hybrid();
+    catch_unwind(AssertUnwindSafe(|| h.component_modes())).unwrap_or_default()
 }
 
 fn mode_label<E: Engine>(eng: &mut E) -> String {

@@ -502,6 +502,12 @@ impl<M: HybridModel + ?Sized> HybridModel for Forward<'_, M> {
     fn mode_label(&self) -> String {
         self.0.mode_label()
     }
+    fn switch_owner(&self, i: usize) -> Option<crate::system::SwitchOwner> {
+        self.0.switch_owner(i)
+    }
+    fn component_modes(&self) -> Vec<u32> {
+        self.0.component_modes()
+    }
     fn transition(
         &mut self,
         t: f64,

@@ -103,6 +103,8 @@ pub struct FiredGuard {
     pub index: usize,
     /// Its name ([`crate::SwitchInfo::name`]).
     pub name: String,
+    /// The component that owns it, in the model's numbering ([`crate::HybridModel::switch_owner`]).
+    pub owner: Option<crate::SwitchOwner>,
 }
 
 /// One call of [`crate::HybridModel::transition`].
@@ -118,6 +120,11 @@ pub struct EventRecord {
     pub mode_before: String,
     /// Mode label after the transition.
     pub mode_after: String,
+    /// Each component's mode before the transition ([`crate::HybridModel::component_modes`];
+    /// empty for a model without numbered components).
+    pub modes_before: Vec<u32>,
+    /// Each component's mode after the transition.
+    pub modes_after: Vec<u32>,
     /// The model's note ([`crate::Transition::note`]).
     pub note: Option<String>,
     /// Whether the mode changed.

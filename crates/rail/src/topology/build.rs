@@ -104,7 +104,7 @@ pub fn build(
         .filter(|(_, r)| *r == Role::Frame)
         .map(|(n, _)| n.as_str())
         .collect();
-    let contacts = vm
+    let contacts: Vec<usize> = vm
         .wheelsets
         .iter()
         .map(|w| match built.element(&format!("{}.contact", w.body)) {
@@ -142,6 +142,10 @@ pub fn build(
             .iter()
             .map(|w| radius(&w.kind))
             .collect::<Result<_, _>>()?,
+        contact_components: contacts
+            .iter()
+            .map(|&i| built.model.constraint_component(i))
+            .collect(),
         contacts,
         truck_of_wheelset: vm
             .wheelsets

@@ -117,6 +117,9 @@ fn placement_name(s: &str, placement: Option<&str>, field: &str) -> Result<Strin
 }
 
 impl Walk {
+    // the placement's context (topology, assembly, name, station, replacements, prefix,
+    // units) is what an assembly expands in; a struct for it would only rename the arguments
+    #[allow(clippy::too_many_arguments)]
     fn assembly(
         &mut self,
         def: &TopologyDef,
