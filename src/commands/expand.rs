@@ -10,7 +10,10 @@ use dycurv_multibody::model_def::ElementSpec;
 use dycurv_rail::topology::{
     BodyEntry, ElementEntry, Role, TopologyDef, VehicleFile, VehicleModel, WheelsetEntry,
 };
+use dycurv_rail::wheel_rail_contact::WheelsetGeometry;
 use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
 
 fn input_err(e: dycurv_rail::vehicle::VehicleError) -> CliError {
     CliError::Input(Box::new(e))
@@ -76,14 +79,52 @@ pub fn flat_topology(def: &TopologyDef, vm: &VehicleModel) -> TopologyDef {
     }
 }
 
+/// The contact geometry of every wheelset type of a vehicle, by type name.
+pub type Geometries = BTreeMap<String, Arc<dyn WheelsetGeometry>>;
+
+/// A vehicle file read as the program reads it, before expansion: the file, the contact
+/// geometry of each of its wheelset types prepared, and the file as a topology (a template
+/// expanded into its flat topology, in SI; a topology file as it is, in its own units).
+pub struct ReadVehicle {
+    /// The file as read.
+    pub file: VehicleFile,
+    /// The contact geometry of each wheelset type.
+    pub geometries: Geometries,
+    /// The file as a topology.
+    pub topology: TopologyDef,
+}
+
+/// Reads the vehicle file `path` as `dycurv expand` and `dycurv describe` do: loaded, its
+/// contact geometries prepared, and as a topology ([`ReadVehicle`]). Bad input (a missing or
+/// malformed file, a bad field of a template, an unreadable profile) is a
+/// [`CliError::Input`] naming the file and the field.
+pub fn read_vehicle(path: &Path) -> Result<ReadVehicle, CliError> {
+    let file = VehicleFile::load(path).map_err(input_err)?;
+    let geometries = file.geometries(path).map_err(input_err)?;
+    let topology = file.topology(path, &geometries).map_err(input_err)?;
+    Ok(ReadVehicle {
+        file,
+        geometries,
+        topology,
+    })
+}
+
+impl ReadVehicle {
+    /// The vehicle expanded into its SI model (its assemblies placed, every name resolved,
+    /// every value converted and checked), as [`VehicleFile::expand`] does; errors name the
+    /// file `path` and the field.
+    pub fn expand(&self, path: &Path) -> Result<VehicleModel, CliError> {
+        dycurv_rail::topology::expand(&self.topology, &self.geometries)
+            .map_err(|e| input_err(dycurv_rail::topology::field_error(path, e)))
+    }
+}
+
 /// The expansion of the vehicle file `args.model` as RON text.
 pub fn expansion(args: &ExpandArgs) -> Result<String, CliError> {
-    let file = VehicleFile::load(&args.model).map_err(input_err)?;
-    let geometries = file.geometries(&args.model).map_err(input_err)?;
-    let topology = file.topology(&args.model, &geometries).map_err(input_err)?;
-    let text = match &file {
+    let read = read_vehicle(&args.model)?;
+    let text = match &read.file {
         // a template's expansion is flat and in SI already
-        VehicleFile::Vehicle(_) => topology,
+        VehicleFile::Vehicle(_) => read.topology.clone(),
         VehicleFile::Topology(t) => {
             if t.units != dycurv_multibody::units::UnitSystem::Si {
                 return Err(CliError::Usage(format!(
@@ -94,7 +135,7 @@ pub fn expansion(args: &ExpandArgs) -> Result<String, CliError> {
                     t.units
                 )));
             }
-            let vm = file.expand(&args.model, &geometries).map_err(input_err)?;
+            let vm = read.expand(&args.model)?;
             flat_topology(t, &vm)
         }
     };

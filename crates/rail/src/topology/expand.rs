@@ -529,10 +529,43 @@ pub fn gravity(c: &Conv, g: Option<f64>) -> Result<f64, FieldError> {
 /// every wheelset type (the wheelsets' centres are at the nominal rolling radius).
 ///
 /// # Errors
+/// An element whose two ends are on one body acts on nothing (the core refuses it when the
+/// model is built): refused here already, naming the field of its second end.
+fn self_connection(
+    spec: &ElementSpec,
+    entry: &ElementEntry,
+    field: &str,
+) -> Result<(), FieldError> {
+    let ends = match spec {
+        ElementSpec::Force(d) => d.bodies(),
+        ElementSpec::SpringSlider(d) => Some((d.from.as_str(), d.to.as_str())),
+        ElementSpec::Plugin(_) => None,
+    };
+    match ends {
+        Some((a, b)) if a == b => {
+            let marked = matches!(
+                entry,
+                ElementEntry::SpringDamper(_)
+                    | ElementEntry::Bushing(_)
+                    | ElementEntry::TableSpring(_)
+                    | ElementEntry::BumpStop(_)
+            );
+            Err(FieldError::new(
+                format!("{field}.to{}", if marked { ".body" } else { "" }),
+                format!(
+                    "the element connects body {a:?} to itself (an element between a body and \
+                     itself acts on nothing)"
+                ),
+            ))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// A [`FieldError`] naming the field: an unknown body, wheelset type or assembly, a name
-/// declared twice, an assembly placed twice at one station or inside itself, a mass or a free
-/// direction's inertia that is not positive, a cycle of couplings, a value that cannot be
-/// converted.
+/// declared twice, an element between a body and itself, an assembly placed twice at one
+/// station or inside itself, a mass or a free direction's inertia that is not positive, a
+/// cycle of couplings, a value that cannot be converted.
 pub fn expand(
     def: &TopologyDef,
     geometries: &BTreeMap<String, Arc<dyn WheelsetGeometry>>,
@@ -744,7 +777,9 @@ pub fn expand(
             scope: e.scope,
             field: &e.field,
         };
-        elements.push(element(&e.entry, &n, &c)?);
+        let spec = element(&e.entry, &n, &c)?;
+        self_connection(&spec, &e.entry, &e.field)?;
+        elements.push(spec);
     }
     Ok(VehicleModel {
         name: def.name.clone(),
