@@ -5,8 +5,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use dycurv::commands::{
-    self, batch::BatchAction, batch::BatchCommand, CompareArgs, ExpandArgs, GeometryArgs, RunArgs,
-    StabilityArgs, SteadyArgs, TrackArgs,
+    self, batch::BatchAction, batch::BatchCommand, CompareArgs, DescribeArgs, ExpandArgs,
+    GeometryArgs, RunArgs, StabilityArgs, SteadyArgs, TrackArgs,
 };
 use dycurv::error::CliError;
 
@@ -28,6 +28,7 @@ const AFTER_HELP: &str = "\
 Examples:
   dycurv geometry profiles/aar-new-worn-rail.geometry.ron --out out/geometry
   dycurv track models/scenarios/curve-entry-10deg.ron --out out/track
+  dycurv describe models/conventional-new-aar.ron --out out/describe
   dycurv run models/conventional-new-aar.ron --scenario models/scenarios/curve-entry-10deg.ron --out out/curve-entry
   dycurv steady models/conventional-new-aar.ron --degree 2.5,5,10,20 --speed 45ft/s --superelevation 6.2 --out out/steady
   dycurv stability models/conventional-new-aar.ron --speeds 40,60,80,100 --units us --out out/stability
@@ -123,6 +124,23 @@ enum Command {
     /// placed and its names resolved. The text reads back as a vehicle file.
     Expand(ExpandArgs),
 
+    /// Draw and tabulate the topology a vehicle file declares, to see it before running it.
+    ///
+    /// Reads the file as `dycurv run` does (a report-car template expanded into its flat
+    /// topology, a topology's assemblies placed, every name resolved, the model built once to
+    /// check it) and writes topology.png/svg (a side view, station along x and height above
+    /// rail along y, equal scales: each body a labelled box at its centre of mass with its role,
+    /// mass and free directions, each wheelset a circle of its nominal rolling radius labelled
+    /// with its type and contact-geometry source, each element a line between its markers, or
+    /// between the bodies' centres for friction, rotational and linkage elements, coloured by
+    /// kind and labelled with its name), bodies.csv (mass, inertias, station, height, free
+    /// directions, couplings), elements.csv (kind, bodies, markers and parameters as text) and
+    /// describe.json (counts of bodies, wheelsets, free coordinates, elements by kind; roles).
+    /// Bad input is reported naming the file and the field, and nothing is written.
+    ///
+    /// Example: dycurv describe models/conventional-new-aar.ron --units si --out out/describe
+    Describe(DescribeArgs),
+
     /// Run every model on every scenario, in parallel, and tabulate the results; or plan such a
     /// batch, run it in shards (on this machine or as a Slurm job array), and merge it.
     ///
@@ -168,6 +186,7 @@ fn check_inputs(command: &Command) -> Result<(), CliError> {
         Command::Steady(a) => files.push(&a.model),
         Command::Stability(a) => files.push(&a.model),
         Command::Expand(a) => files.push(&a.model),
+        Command::Describe(a) => files.push(&a.model),
         Command::Batch(b) => {
             let local = match &b.action {
                 Some(BatchAction::Plan(a)) => Some(a),
@@ -204,6 +223,7 @@ fn dispatch(command: &Command) -> Result<(), CliError> {
         Command::Steady(a) => commands::run::steady(a),
         Command::Stability(a) => commands::run::stability(a),
         Command::Expand(a) => commands::expand::main(a),
+        Command::Describe(a) => commands::describe::main(a),
         Command::Batch(b) => commands::run::batch(b),
     }
 }

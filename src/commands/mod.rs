@@ -14,6 +14,7 @@ use dycurv_multibody::units::{Quantity, UnitSystem};
 use crate::error::CliError;
 
 pub mod batch;
+pub mod describe;
 pub mod expand;
 pub mod geometry;
 pub mod track;
@@ -579,6 +580,25 @@ pub struct ExpandArgs {
     /// Write the expansion to this file instead of standard output.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+}
+
+/// Arguments of `dycurv describe`: a vehicle file's topology as a picture and tables.
+#[derive(Debug, Clone, Args)]
+pub struct DescribeArgs {
+    /// Vehicle file (RON): a report-car template (`Vehicle(...)`, shown as the flat topology
+    /// it expands into) or a topology (`Topology(...)`, its assemblies placed).
+    pub model: PathBuf,
+    /// Output folder: `topology.png|svg`, `bodies.csv`, `elements.csv`, `describe.json` and
+    /// `manifest.json`. Nothing is written when the file is bad input.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Unit system of the tables, the summary and the picture's axes; default: the model
+    /// file's. Angles are in rad; a wheelset's pitch inertia is its spin inertia.
+    #[arg(long, value_enum)]
+    pub units: Option<UnitsArg>,
+    /// Table formats (`--format`).
+    #[command(flatten)]
+    pub format: FormatArgs,
 }
 
 /// Arguments of `dycurv geometry`: the wheel/rail contact-geometry preprocessor.

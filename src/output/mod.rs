@@ -56,6 +56,7 @@ mod tables;
 use std::path::PathBuf;
 
 pub use history::{Column, TimeHistory};
+pub(crate) use plot::{register_font, FAMILY};
 pub use plot::{Figure, Marker, Panel, Rgb, Series, Span};
 pub use progress::{Progress, ProgressMode};
 pub use run_dir::{FileJob, FileRecord, FileWriter, RunDir, INCOMPLETE_MARKER, MANIFEST};

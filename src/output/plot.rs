@@ -17,9 +17,11 @@ use super::OutputError;
 /// DejaVu Sans 2.37 (see `assets/fonts/LICENSE-DejaVu.txt`).
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// Family name under which the font is registered (plotters' name for `FontFamily::SansSerif`).
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
-fn register_font() -> Result<(), String> {
+/// Registers the embedded font with plotters (once per process); every drawing calls this
+/// before it writes text.
+pub(crate) fn register_font() -> Result<(), String> {
     static DONE: OnceLock<bool> = OnceLock::new();
     let ok = *DONE
         .get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
