@@ -9,6 +9,7 @@ pub mod creep;
 pub mod irregular_track;
 pub mod plausibility;
 pub mod profile;
+pub mod ron_source;
 pub mod simpack;
 pub mod text;
 pub mod topology;

@@ -474,9 +474,12 @@ mod tests {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "ron") {
-                let def = crate::vehicle::load(&p).unwrap();
-                assert_eq!(check(&def), vec![], "{}", p.display());
-                n += 1;
+                // the report's cars (templates); the bands are those of the template's fields
+                let file = crate::topology::VehicleFile::load(&p).unwrap();
+                if let Some(def) = file.template() {
+                    assert_eq!(check(def), vec![], "{}", p.display());
+                    n += 1;
+                }
             }
         }
         assert!(n >= 6);

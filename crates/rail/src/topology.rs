@@ -53,10 +53,15 @@ pub fn ron_options() -> ron::Options {
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
 }
 
-/// The error of `field` of the file at `path`.
+/// The error of `field` of the file at `path`, with the field's line in the file (the file
+/// read again to find it; no line if it cannot be read).
 pub fn field_error(path: &Path, e: FieldError) -> VehicleError {
+    let line = crate::text::read_to_string(path)
+        .ok()
+        .and_then(|text| crate::ron_source::SourceMap::new(&text).line_of(&e.field));
     VehicleError::Invalid {
         path: path.to_path_buf(),
+        line,
         field: e.field,
         message: e.message,
     }
@@ -72,16 +77,14 @@ impl VehicleFile {
         Self::parse(&text, path)
     }
 
-    /// Parse the text of a vehicle file (`path` names it in errors).
+    /// Parse the text of a vehicle file (`path` names it in errors). A newtype variant may
+    /// be written with its value's own parentheses or without them (`Polach((k_a: ...))` or
+    /// `Polach(k_a: ...)`, `Some((a, b))` or `Some(a, b)`,
+    /// [`crate::ron_source::unwrap_double_parens`]).
     pub fn parse(text: &str, path: &Path) -> Result<VehicleFile, VehicleError> {
         ron_options()
-            .from_str(text)
-            .map_err(|e| VehicleError::Syntax {
-                path: path.to_path_buf(),
-                line: e.span.start.line,
-                column: e.span.start.col,
-                message: e.code.to_string(),
-            })
+            .from_str(&crate::ron_source::unwrap_double_parens(text))
+            .map_err(|e| vehicle::syntax_error(path, text, &e))
     }
 
     /// The file's unit system.

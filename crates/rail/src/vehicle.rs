@@ -47,8 +47,9 @@ pub enum VehicleError {
         #[source]
         error: std::io::Error,
     },
-    /// RON syntax or schema error.
-    #[error("{}:{line}:{column}: {message}", path.display())]
+    /// RON syntax or schema error: `FILE:LINE:COLUMN: field `PATH`: message`, the field
+    /// path being that of the value written at the position (left out at the top level).
+    #[error("{}:{line}:{column}: {}{message}", path.display(), field_prefix(field.as_deref()))]
     Syntax {
         /// File.
         path: PathBuf,
@@ -56,14 +57,19 @@ pub enum VehicleError {
         line: usize,
         /// Column.
         column: usize,
+        /// Path of the field written at the position, if any.
+        field: Option<String>,
         /// Message.
         message: String,
     },
-    /// An invalid value.
-    #[error("{}: field `{field}`: {message}", path.display())]
+    /// An invalid value: `FILE:LINE: field `PATH`: message`, the line that of the field (or of
+    /// the entry that lacks it) when the file can be read again, else `FILE: field ...`.
+    #[error("{}: field `{field}`: {message}", file_line(path, *line))]
     Invalid {
         /// File.
         path: PathBuf,
+        /// Line of the field in the file, if found ([`crate::ron_source::SourceMap`]).
+        line: Option<usize>,
         /// Field path.
         field: String,
         /// Message.
@@ -86,6 +92,32 @@ pub enum VehicleError {
         #[source]
         error: ModelError,
     },
+}
+
+/// `field `PATH`: ` for a syntax error's field, nothing without one.
+fn field_prefix(field: Option<&str>) -> String {
+    field.map_or_else(String::new, |f| format!("field `{f}`: "))
+}
+
+/// `FILE:LINE`, or `FILE` without a line.
+fn file_line(path: &FsPath, line: Option<usize>) -> String {
+    match line {
+        Some(l) => format!("{}:{l}", path.display()),
+        None => path.display().to_string(),
+    }
+}
+
+/// The syntax error `e` of the RON text `text` of file `path`, with the field path at its
+/// position.
+pub fn syntax_error(path: &FsPath, text: &str, e: &ron::error::SpannedError) -> VehicleError {
+    let (line, column) = (e.span.start.line, e.span.start.col);
+    VehicleError::Syntax {
+        path: path.to_path_buf(),
+        line,
+        column,
+        field: crate::ron_source::SourceMap::new(text).field_at(line, column),
+        message: e.code.to_string(),
+    }
 }
 
 /// Where the contact geometry comes from.
@@ -461,12 +493,7 @@ pub fn load(path: &FsPath) -> Result<VehicleDef, VehicleError> {
         path: path.to_path_buf(),
         error,
     })?;
-    ron::from_str(&text).map_err(|e| VehicleError::Syntax {
-        path: path.to_path_buf(),
-        line: e.span.start.line,
-        column: e.span.start.col,
-        message: e.code.to_string(),
-    })
+    ron::from_str(&text).map_err(|e| syntax_error(path, &text, &e))
 }
 
 /// Prepare the contact geometry of the template `def` of the file at `path`.

@@ -117,16 +117,25 @@ fn placement_name(s: &str, placement: Option<&str>, field: &str) -> Result<Strin
 }
 
 impl Walk {
+    #[allow(clippy::too_many_arguments)]
     fn assembly(
         &mut self,
         def: &TopologyDef,
         a: &AssemblyDef,
         field: &str,
+        origins: &Origins,
         origin: f64,
         placement: Option<String>,
         stack: &mut Vec<String>,
         c: &Conv,
     ) -> Result<(), FieldError> {
+        // the field of item `i` of a list: its replacement's, or the assembly's own
+        let at = |from: &[Option<String>], list: &str, i: usize| {
+            from.get(i)
+                .cloned()
+                .flatten()
+                .unwrap_or_else(|| format!("{field}{list}[{i}]"))
+        };
         let scope = self.scopes.len();
         self.scopes.push(Scope {
             locals: BTreeMap::new(),
@@ -135,7 +144,7 @@ impl Walk {
         });
         let pn = placement.as_deref();
         for (i, b) in a.bodies.iter().enumerate() {
-            let f = format!("{field}bodies[{i}]");
+            let f = at(&origins.bodies, "bodies", i);
             let name = placement_name(&b.name, pn, &format!("{f}.name"))?;
             let station = origin + c.v(&format!("{f}.station"), b.station, Quantity::Length)?;
             if self.scopes[scope]
@@ -157,7 +166,7 @@ impl Walk {
             });
         }
         for (i, w) in a.wheelsets.iter().enumerate() {
-            let f = format!("{field}wheelsets[{i}]");
+            let f = at(&origins.wheelsets, "wheelsets", i);
             if !def.wheelset_types.contains_key(&w.kind) {
                 return Err(FieldError::new(
                     format!("{f}.type"),
@@ -197,7 +206,7 @@ impl Walk {
             self.elements.push(PendingElement {
                 entry: e.clone(),
                 scope,
-                field: format!("{field}elements[{i}]"),
+                field: at(&origins.elements, "elements", i),
             });
         }
         let mut seen: Vec<(&str, f64)> = Vec::new();
@@ -240,12 +249,13 @@ impl Walk {
                 ));
             }
             let name = placement_name(&p.name, pn, &format!("{f}.name"))?;
-            let sub = replaced(sub, &p.replace, &f)?;
+            let (sub, origins) = replaced(sub, &p.replace, &f)?;
             stack.push(p.assembly.clone());
             self.assembly(
                 def,
                 &sub,
                 &format!("assemblies.{}.", p.assembly),
+                &origins,
                 origin + station,
                 Some(name),
                 stack,
@@ -257,13 +267,28 @@ impl Walk {
     }
 }
 
-/// `a` with the items of `replace` put in place of those of the same local name.
+/// Where the items of a placed assembly are written: `None` for an item as the assembly
+/// declares it, the replacement's field (`place[1].replace[0]`) for one replaced.
+#[derive(Default)]
+struct Origins {
+    bodies: Vec<Option<String>>,
+    wheelsets: Vec<Option<String>>,
+    elements: Vec<Option<String>>,
+}
+
+/// `a` with the items of `replace` put in place of those of the same local name, and where
+/// each replaced item is written.
 fn replaced(
     a: &AssemblyDef,
     replace: &[Replacement],
     field: &str,
-) -> Result<AssemblyDef, FieldError> {
+) -> Result<(AssemblyDef, Origins), FieldError> {
     let mut out = a.clone();
+    let mut origins = Origins {
+        bodies: vec![None; a.bodies.len()],
+        wheelsets: vec![None; a.wheelsets.len()],
+        elements: vec![None; a.elements.len()],
+    };
     for (i, r) in replace.iter().enumerate() {
         let f = format!("{field}.replace[{i}]");
         let missing = |n: &str| {
@@ -274,20 +299,26 @@ fn replaced(
         };
         match r {
             Replacement::Body(b) => {
-                let slot = out.bodies.iter_mut().find(|x| x.name == b.name);
-                *slot.ok_or_else(|| missing(&b.name))? = b.clone();
+                let k = out.bodies.iter().position(|x| x.name == b.name);
+                let k = k.ok_or_else(|| missing(&b.name))?;
+                out.bodies[k] = b.clone();
+                origins.bodies[k] = Some(f.clone());
             }
             Replacement::Wheelset(w) => {
-                let slot = out.wheelsets.iter_mut().find(|x| x.name == w.name);
-                *slot.ok_or_else(|| missing(&w.name))? = w.clone();
+                let k = out.wheelsets.iter().position(|x| x.name == w.name);
+                let k = k.ok_or_else(|| missing(&w.name))?;
+                out.wheelsets[k] = w.clone();
+                origins.wheelsets[k] = Some(f.clone());
             }
             Replacement::Element(e) => {
-                let slot = out.elements.iter_mut().find(|x| x.name() == e.name());
-                *slot.ok_or_else(|| missing(e.name()))? = e.clone();
+                let k = out.elements.iter().position(|x| x.name() == e.name());
+                let k = k.ok_or_else(|| missing(e.name()))?;
+                out.elements[k] = e.clone();
+                origins.elements[k] = Some(f.clone());
             }
         }
     }
-    Ok(out)
+    Ok((out, origins))
 }
 
 /// Resolves the names of one scope once the wheelsets are numbered.
@@ -409,7 +440,44 @@ fn ratio(c: &Conv, field: &str, coef: f64, to: Dir, of: Dir) -> Result<f64, Fiel
     }
 }
 
+/// An element whose two ends are on one body acts on nothing: refused at the field of its
+/// second end (`to`, or `to.body` of a marker).
+fn two_bodies(from: &str, to: &str, field: String) -> Result<(), FieldError> {
+    if from == to {
+        Err(FieldError::new(
+            field,
+            format!(
+                "the element connects body {to:?} to itself (its `from` and `to` are on the \
+                 same body, so it would act on nothing)"
+            ),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 fn element(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec, FieldError> {
+    let spec = element_spec(e, n, c)?;
+    let f = |s: &str| n.field(s);
+    let ends = match &spec {
+        ElementSpec::Force(d) => d.bodies().map(|(a, b)| (a.to_string(), b.to_string())),
+        ElementSpec::SpringSlider(d) => Some((d.from.clone(), d.to.clone())),
+        ElementSpec::Plugin(_) => None,
+    };
+    if let Some((a, b)) = ends {
+        let marker = matches!(
+            e,
+            ElementEntry::SpringDamper(_)
+                | ElementEntry::Bushing(_)
+                | ElementEntry::TableSpring(_)
+                | ElementEntry::BumpStop(_)
+        );
+        two_bodies(&a, &b, f(if marker { "to.body" } else { "to" }))?;
+    }
+    Ok(spec)
+}
+
+fn element_spec(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec, FieldError> {
     let f = |s: &str| n.field(s);
     Ok(match e {
         ElementEntry::SpringDamper(d) => {
@@ -530,9 +598,9 @@ pub fn gravity(c: &Conv, g: Option<f64>) -> Result<f64, FieldError> {
 ///
 /// # Errors
 /// A [`FieldError`] naming the field: an unknown body, wheelset type or assembly, a name
-/// declared twice, an assembly placed twice at one station or inside itself, a mass or a free
-/// direction's inertia that is not positive, a cycle of couplings, a value that cannot be
-/// converted.
+/// declared twice (a body, a wheelset or an element), an element between a body and itself,
+/// an assembly placed twice at one station or inside itself, a mass or a free direction's
+/// inertia that is not positive, a cycle of couplings, a value that cannot be converted.
 pub fn expand(
     def: &TopologyDef,
     geometries: &BTreeMap<String, Arc<dyn WheelsetGeometry>>,
@@ -547,7 +615,16 @@ pub fn expand(
         );
     }
     let mut walk = Walk::default();
-    walk.assembly(def, &def.root(), "", 0.0, None, &mut Vec::new(), &c)?;
+    walk.assembly(
+        def,
+        &def.root(),
+        "",
+        &Origins::default(),
+        0.0,
+        None,
+        &mut Vec::new(),
+        &c,
+    )?;
     if walk.wheelsets.is_empty() {
         return Err(FieldError::new(
             "wheelsets",
@@ -736,6 +813,7 @@ pub fn expand(
         bodies.push(others[i].0.clone());
     }
     let mut elements = Vec::new();
+    let mut element_names: BTreeMap<String, &str> = BTreeMap::new();
     for e in &walk.elements {
         let n = Names {
             walk: &walk,
@@ -744,7 +822,18 @@ pub fn expand(
             scope: e.scope,
             field: &e.field,
         };
-        elements.push(element(&e.entry, &n, &c)?);
+        let spec = element(&e.entry, &n, &c)?;
+        if let Some(first) = element_names.insert(spec.name().to_string(), &e.field) {
+            return Err(FieldError::new(
+                format!("{}.name", e.field),
+                format!(
+                    "element {:?} exists already ({first}; in an assembly placed more than \
+                     once, write `{{name}}` or a body's `{{X}}` in its elements' names)",
+                    spec.name()
+                ),
+            ));
+        }
+        elements.push(spec);
     }
     Ok(VehicleModel {
         name: def.name.clone(),
