@@ -114,11 +114,21 @@ pub fn expansion(args: &ExpandArgs) -> Result<String, CliError> {
 pub fn main(args: &ExpandArgs) -> Result<(), CliError> {
     let text = expansion(args)?;
     match &args.out {
-        Some(p) => std::fs::write(p, text).map_err(|source| CliError::Io {
-            action: crate::error::IoAction::Write,
-            path: p.clone(),
-            source,
-        }),
+        Some(p) => {
+            // the file's folder is made when missing (`--out out/wagon.ron`)
+            if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(|source| CliError::Io {
+                    action: crate::error::IoAction::CreateDir,
+                    path: dir.to_path_buf(),
+                    source,
+                })?;
+            }
+            std::fs::write(p, text).map_err(|source| CliError::Io {
+                action: crate::error::IoAction::Write,
+                path: p.clone(),
+                source,
+            })
+        }
         None => {
             print!("{text}");
             Ok(())

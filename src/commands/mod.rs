@@ -576,7 +576,8 @@ pub struct ExpandArgs {
     /// Vehicle file (RON): a report-car template (`Vehicle(...)`) or a topology
     /// (`Topology(...)`, in SI).
     pub model: PathBuf,
-    /// Write the expansion to this file instead of standard output.
+    /// Write the expansion to this file instead of standard output (its folder is made if
+    /// missing).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
 }

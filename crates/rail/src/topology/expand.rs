@@ -440,6 +440,25 @@ fn ratio(c: &Conv, field: &str, coef: f64, to: Dir, of: Dir) -> Result<f64, Fiel
     }
 }
 
+/// `axis` is a rotation (`rotation`) or a translation, as the element needs.
+fn axis_kind(axis: Dir, rotation: bool, field: &str) -> Result<(), FieldError> {
+    if axis.is_rotation() == rotation {
+        Ok(())
+    } else {
+        Err(FieldError::new(
+            field,
+            format!(
+                "the axis must be {}, got {axis:?}",
+                if rotation {
+                    "Roll, Pitch or Yaw"
+                } else {
+                    "X, Y or Z"
+                }
+            ),
+        ))
+    }
+}
+
 /// An element whose two ends are on one body acts on nothing: refused at the field of its
 /// second end (`to`, or `to.body` of a marker).
 fn two_bodies(from: &str, to: &str, field: String) -> Result<(), FieldError> {
@@ -503,6 +522,7 @@ fn element_spec(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec
             ElementSpec::Force(ElementDef::Bushing(d))
         }
         ElementEntry::RotationalSpringDamper(d) => {
+            axis_kind(d.axis, true, &f("axis"))?;
             let mut d = d.clone();
             d.name = n.text(&d.name, &f("name"))?;
             d.from = n.body(&d.from, &f("from"))?;
@@ -521,6 +541,28 @@ fn element_spec(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec
             ElementSpec::Force(ElementDef::CoulombFriction(d))
         }
         ElementEntry::TableSpring(d) => {
+            axis_kind(d.axis, false, &f("axis"))?;
+            if d.deflection.len() != d.force.len() || d.deflection.len() < 2 {
+                return Err(FieldError::new(
+                    f("force"),
+                    format!(
+                        "the table needs at least two points, as many forces as deflections \
+                         (got {} deflections and {} forces)",
+                        d.deflection.len(),
+                        d.force.len()
+                    ),
+                ));
+            }
+            if let Some(i) = d
+                .deflection
+                .windows(2)
+                .position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+            {
+                return Err(FieldError::new(
+                    f(&format!("deflection[{}]", i + 1)),
+                    "the deflections must be strictly increasing",
+                ));
+            }
             let mut d = d.clone();
             d.name = n.text(&d.name, &f("name"))?;
             d.from = n.marker(&d.from, &f("from"), c)?;
@@ -535,12 +577,13 @@ fn element_spec(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec
             ElementSpec::Force(ElementDef::TableSpring(d))
         }
         ElementEntry::BumpStop(d) => {
+            axis_kind(d.axis, false, &f("axis"))?;
             let mut d = d.clone();
             d.name = n.text(&d.name, &f("name"))?;
             d.from = n.marker(&d.from, &f("from"), c)?;
             d.to = n.marker(&d.to, &f("to"), c)?;
             d.clearance = c.nonneg(&f("clearance"), d.clearance, lin_q(d.axis))?;
-            d.k = c.nonneg(&f("k"), d.k, stiff_q(d.axis))?;
+            d.k = c.pos(&f("k"), d.k, stiff_q(d.axis))?;
             d.c = c.nonneg(&f("c"), d.c, damp_q(d.axis))?;
             ElementSpec::Force(ElementDef::BumpStop(d))
         }
@@ -560,6 +603,15 @@ fn element_spec(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec
                 .enumerate()
                 .map(|(i, t)| {
                     let tf = f(&format!("terms[{i}]"));
+                    if matches!(t.dir, Dir::X | Dir::Pitch) {
+                        return Err(FieldError::new(
+                            format!("{tf}.dir"),
+                            format!(
+                                "a linear combination's terms are Y, Z, Roll or Yaw, not {:?}",
+                                t.dir
+                            ),
+                        ));
+                    }
                     Ok(CombinationTerm {
                         body: n.body(&t.body, &format!("{tf}.body"))?,
                         dir: t.dir,
@@ -758,10 +810,28 @@ pub fn expand(
                 ));
             }
         }
+        for (i, d) in e.free.iter().enumerate() {
+            if e.free[..i].contains(d) {
+                return Err(FieldError::new(
+                    f(&format!("free[{i}]")),
+                    format!("{d:?} is listed twice"),
+                ));
+            }
+        }
         let mut masters = Vec::new();
         let mut couplings = Vec::new();
         for (ci, cp) in e.couplings.iter().enumerate() {
             let cf = f(&format!("couplings[{ci}]"));
+            if e.free.contains(&cp.dir) || e.couplings[..ci].iter().any(|x| x.dir == cp.dir) {
+                return Err(FieldError::new(
+                    format!("{cf}.dir"),
+                    format!(
+                        "{:?} is coupled and also free or coupled already (a direction is \
+                         free, coupled once, or fixed)",
+                        cp.dir
+                    ),
+                ));
+            }
             let mut terms = Vec::new();
             for (ti, t) in cp.terms.iter().enumerate() {
                 let tf = format!("{cf}.terms[{ti}]");
