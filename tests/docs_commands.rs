@@ -1,7 +1,7 @@
-//! The README and the book under `docs/` stay true: every command they show runs as written,
-//! or is covered by a named test, or is listed here with the reason it is not run; and every
-//! relative Markdown link in them points to a file that exists (and, into a Markdown file, to
-//! a heading it has).
+//! The README, the book under `docs/` and `models/topology.md` stay true: every command they
+//! show runs as written, or is covered by a named test, or is listed here with the reason it is
+//! not run; and every relative Markdown link in them points to a file that exists (and, into a
+//! Markdown file, to a heading it has).
 //!
 //! The convention (stated for readers in `docs/README.md`, "Commands in these pages"):
 //!
@@ -88,8 +88,8 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The Markdown files this test reads: the README and every `docs/*.md`, as paths relative to
-/// the root, sorted.
+/// The Markdown files this test reads: the README, every `docs/*.md` and the topology file
+/// format's walk-through `models/topology.md`, as paths relative to the root, sorted.
 fn pages() -> Vec<String> {
     let mut docs: Vec<String> = std::fs::read_dir(root().join("docs"))
         .expect("docs/ exists")
@@ -106,6 +106,7 @@ fn pages() -> Vec<String> {
     assert!(!docs.is_empty(), "no docs/*.md");
     std::iter::once("README.md".to_string())
         .chain(docs)
+        .chain(std::iter::once("models/topology.md".to_string()))
         .collect()
 }
 

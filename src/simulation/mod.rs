@@ -489,15 +489,28 @@ pub fn warn_once(message: &str) {
 }
 
 /// The plausibility warnings of a vehicle definition (see [`dycurv_rail::plausibility`]),
-/// each naming the file and field.
+/// each naming the file, the field's line in it (when the file reads) and the field:
+/// `FILE:LINE: field `PATH`: ...`, as the errors of invalid values.
 pub fn vehicle_warnings(def: &VehicleFile, path: &Path) -> Vec<String> {
     let Some(def) = def.template() else {
         return Vec::new();
     };
-    dycurv_rail::plausibility::check(def)
+    let findings: Vec<_> = dycurv_rail::plausibility::check(def)
         .into_iter()
         .filter(|f| f.severity == dycurv_rail::plausibility::Severity::Warning)
-        .map(|f| format!("{}: {f}", path.display()))
+        .collect();
+    if findings.is_empty() {
+        return Vec::new();
+    }
+    let map = dycurv_rail::text::read_to_string(path)
+        .ok()
+        .map(|t| dycurv_rail::ron_source::SourceMap::new(&t));
+    findings
+        .into_iter()
+        .map(|f| match map.as_ref().and_then(|m| m.line_of(&f.field)) {
+            Some(line) => format!("{}:{line}: {f}", path.display()),
+            None => format!("{}: {f}", path.display()),
+        })
         .collect()
 }
 
