@@ -149,6 +149,29 @@ fn tokens(text: &str) -> Vec<Token> {
     out
 }
 
+/// For each opening token, the index of its closing token (any kind of bracket closes any:
+/// the text may be broken), `None` for one left open or a token that opens nothing.
+fn matching(toks: &[Token]) -> Vec<Option<usize>> {
+    let mut out = vec![None; toks.len()];
+    let mut open = Vec::new();
+    for (k, t) in toks.iter().enumerate() {
+        match t.kind {
+            Kind::Open(_) => open.push(k),
+            Kind::Close(_) => {
+                if let Some(o) = open.pop() {
+                    out[o] = Some(k);
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+/// Deepest nesting the map follows; a group nested deeper is skipped whole (RON's own parser
+/// refuses such text long before).
+const MAX_DEPTH: usize = 256;
+
 /// If a string or character literal starts at `chars[i]`, the index just past its end.
 fn string_end(chars: &[(usize, char)], i: usize) -> Option<usize> {
     let at = |k: usize| chars.get(k).map(|c| c.1);
@@ -210,7 +233,9 @@ pub struct SourceMap {
 struct Walker<'a> {
     text: &'a str,
     toks: &'a [Token],
+    close: Vec<Option<usize>>,
     at: usize,
+    depth: usize,
     entries: Vec<Entry>,
 }
 
@@ -260,18 +285,17 @@ impl Walker<'_> {
     }
 
     /// The number of values of the group opening at `self.at` (top-level commas, a trailing
-    /// comma not counted).
+    /// comma not counted), stepping over inner groups.
     fn count(&self) -> usize {
-        let (mut depth, mut n, mut any) = (0usize, 0, false);
-        for t in &self.toks[self.at + 1..] {
-            match t.kind {
+        let end = self.close[self.at].unwrap_or(self.toks.len());
+        let (mut k, mut n, mut any) = (self.at + 1, 0, false);
+        while k < end {
+            match self.toks[k].kind {
                 Kind::Open(_) => {
-                    depth += 1;
                     any = true;
+                    k = self.close[k].unwrap_or(end);
                 }
-                Kind::Close(_) if depth == 0 => break,
-                Kind::Close(_) => depth -= 1,
-                Kind::Comma if depth == 0 => {
+                Kind::Comma => {
                     if any {
                         n += 1;
                     }
@@ -279,6 +303,7 @@ impl Walker<'_> {
                 }
                 _ => any = true,
             }
+            k += 1;
         }
         n + usize::from(any)
     }
@@ -288,6 +313,17 @@ impl Walker<'_> {
         let Some(Kind::Open(open)) = self.peek(0) else {
             return;
         };
+        if self.depth >= MAX_DEPTH {
+            // too deep to follow: skip it whole
+            self.at = self.close[self.at].map_or(self.toks.len(), |c| c + 1);
+            return;
+        }
+        self.depth += 1;
+        self.group_body(path, open);
+        self.depth -= 1;
+    }
+
+    fn group_body(&mut self, path: &str, open: char) {
         let record_like =
             open == '(' && self.peek(1) == Some(Kind::Ident) && self.peek(2) == Some(Kind::Colon);
         let n = self.count();
@@ -340,7 +376,9 @@ impl SourceMap {
         let mut w = Walker {
             text,
             toks: &toks,
+            close: matching(&toks),
             at: 0,
+            depth: 0,
             entries: Vec::new(),
         };
         if !toks.is_empty() {
@@ -417,22 +455,8 @@ fn canonical(path: &str) -> String {
 /// `flange: Some((0.008, 1.2, 0.012, 0.035))`).
 pub fn unwrap_double_parens(text: &str) -> String {
     let toks = tokens(text);
-    let close_of = |open: usize| -> Option<usize> {
-        let mut depth = 0usize;
-        for (k, t) in toks.iter().enumerate().skip(open) {
-            match t.kind {
-                Kind::Open(_) => depth += 1,
-                Kind::Close(_) => {
-                    depth -= 1;
-                    if depth == 0 {
-                        return Some(k);
-                    }
-                }
-                _ => {}
-            }
-        }
-        None
-    };
+    let close = matching(&toks);
+    let close_of = |open: usize| close[open];
     let mut blank = Vec::new();
     for k in 0..toks.len().saturating_sub(2) {
         if toks[k].kind == Kind::Ident
@@ -538,6 +562,20 @@ Topology(
             let _ = SourceMap::new(text);
             let _ = unwrap_double_parens(text);
         }
+    }
+
+    #[test]
+    fn deep_and_long_text_is_mapped_in_time() {
+        // far deeper than RON reads, and a million nested newtypes
+        let deep = format!("{}{}", "(".repeat(100_000), ")".repeat(100_000));
+        let _ = SourceMap::new(&deep).field_at(1, 50_000);
+        let newtypes = "a(".repeat(500_000) + &")".repeat(500_000);
+        let t = std::time::Instant::now();
+        assert_eq!(unwrap_double_parens(&newtypes).len(), newtypes.len());
+        let _ = SourceMap::new(&newtypes);
+        assert!(t.elapsed().as_secs_f64() < 20.0, "{:?}", t.elapsed());
+        let doubled = "a((".repeat(100_000);
+        let _ = unwrap_double_parens(&doubled);
     }
 
     #[test]

@@ -20,6 +20,7 @@ use std::sync::Arc;
 use dycurv_rail::contact_geometry::{compute, ContactFunctions, GeometrySpec};
 use dycurv_rail::profile::{Profile, ProfileKind};
 use dycurv_rail::simpack;
+use dycurv_rail::topology::VehicleFile;
 use dycurv_rail::track::{Section, Track, TrackSpec};
 use dycurv_rail::vehicle;
 
@@ -91,44 +92,42 @@ fn tangent() -> Arc<Track> {
 
 #[test]
 fn vehicle_files() {
+    // both forms: the report's cars (templates) and the topology files
     let corpus: Vec<(String, String)> = seeds("models", ".ron")
         .into_iter()
         .map(|(n, t)| (n, absolute_paths(&t)))
         .collect();
     let track = tangent();
+    let built = |file: &VehicleFile, p: &Path| -> Result<(), vehicle::VehicleError> {
+        if let Some(def) = file.template() {
+            let _ = dycurv_rail::plausibility::check(def);
+            vehicle::wheelset_stations(def, p)?;
+        }
+        let g = file.geometries(p)?;
+        let vm = file.expand(p, &g)?;
+        vehicle::build_model(
+            &vm,
+            &g,
+            p,
+            track.clone(),
+            dycurv_multibody::SpeedProfile::Constant(13.7),
+            0.0,
+            &vehicle::BuildOptions::default(),
+        )
+        .map(|_| ())
+    };
     let target = |file: &str, bytes: &[u8]| {
         let p = scratch_file(file, bytes);
-        let Ok(def) = vehicle::load(&p) else { return };
-        let _ = dycurv_rail::plausibility::check(&def);
-        let _ = vehicle::wheelset_stations(&def, &p);
-        if let Ok(g) = vehicle::contact_geometry(&def, &p) {
-            let _ = vehicle::build(
-                &def,
-                &p,
-                g,
-                track.clone(),
-                dycurv_multibody::SpeedProfile::Constant(13.7),
-                0.0,
-                vehicle::BuildOptions::default(),
-            );
+        if let Ok(def) = VehicleFile::load(&p) {
+            let _ = built(&def, &p);
         }
         let _ = std::fs::remove_file(&p);
     };
     // the shipped files load and build
     for (file, text) in &corpus {
         let p = scratch_file(file, text.as_bytes());
-        let def = vehicle::load(&p).unwrap_or_else(|e| panic!("{file}: {e}"));
-        let g = vehicle::contact_geometry(&def, &p).unwrap();
-        vehicle::build(
-            &def,
-            &p,
-            g,
-            track.clone(),
-            dycurv_multibody::SpeedProfile::Constant(13.7),
-            0.0,
-            vehicle::BuildOptions::default(),
-        )
-        .unwrap_or_else(|e| panic!("{file}: {e}"));
+        let def = VehicleFile::load(&p).unwrap_or_else(|e| panic!("{file}: {e}"));
+        built(&def, &p).unwrap_or_else(|e| panic!("{file}: {e}"));
     }
     fuzz("vehicle", &corpus, 150, &target);
 }
