@@ -86,7 +86,11 @@ fn conventional_car_stiffness_matches_appendix_b() {
     let ksy = 19500.0 * LBF / FT;
     let ksz = 20400.0 * LBF / FT;
     let (b, dp, ls, ds, hcs) = (3.75 * FT, 1.92 * FT, 23.75 * FT, 3.71 * FT, 2.90 * FT);
-    let (w1, f1, c) = (parts.wheelsets[0], parts.trucks[0], parts.carbody);
+    let (w1, f1, c) = (
+        parts.wheelsets[0],
+        parts.trucks[0],
+        parts.carbody.expect("the report's car has a carbody"),
+    );
     let check = |name: &str, got: f64, want: f64| {
         assert!(
             (got - want).abs() <= 1e-4 * want.abs(),
@@ -187,7 +191,7 @@ fn secondary_yaw_spring_adds_its_stiffness_between_truck_and_carbody() {
     let (f1, f2, c, w1) = (
         parts.trucks[0],
         parts.trucks[1],
-        parts.carbody,
+        parts.carbody.expect("the report's car has a carbody"),
         parts.wheelsets[0],
     );
     for (name, rb, rd, cb, cd, want) in [

@@ -188,6 +188,8 @@ fn wagon_hand_solution(kappa: f64) -> [f64; 6] {
 }
 
 /// Gaussian elimination with partial pivoting.
+// the row operations index two rows of `m` at once
+#[allow(clippy::needless_range_loop)]
 fn gauss<const N: usize>(mut m: [[f64; N]; N], mut b: [f64; N]) -> [f64; N] {
     for c in 0..N {
         let p = (c..N)

@@ -36,6 +36,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// A vehicle file: the report's fixed-topology car (a template) or a topology.
+// one value per file, read once: the size of the template's variant does not matter
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum VehicleFile {
     /// `Vehicle(...)`: the report's car, a template.

@@ -217,8 +217,8 @@ impl ContactFactory {
                 WheelRailParams {
                     geometry,
                     creep: t.creep_law,
-                    tread_patch: t.tread.clone(),
-                    flange_patch: t.flange.clone(),
+                    tread_patch: t.tread,
+                    flange_patch: t.flange,
                     mu_tread: t.mu_tread,
                     mu_flange: t.mu_flange,
                     rail_stiffness,
