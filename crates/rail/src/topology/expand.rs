@@ -916,3 +916,169 @@ pub fn expand(
         roles,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::VehicleFile;
+    use std::path::Path;
+
+    /// A wagon-like file: a carbody on two conical wheelsets, `items` inserted among its
+    /// top-level fields.
+    fn expanded(items: &str) -> Result<super::VehicleModel, super::FieldError> {
+        let text = format!(
+            r#"Topology(
+    name: "t",
+    units: si,
+    rails: (stiffness: 1.0e10, damping: 1.0e6),
+    wheelset_types: {{
+        "c": (weight: 10000.0, roll_inertia: 600.0, spin_inertia: 60.0, yaw_inertia: 600.0,
+            contact: (geometry: Conical(r0: 0.46, a: 0.75, lambda: 0.2),
+                tread: (f11: 7.0e6, f12: 0.0, f22: 0.0, f33: 7.0e6),
+                flange: (f11: 7.0e6, f12: 0.0, f22: 0.0, f33: 7.0e6),
+                nominal_load: 50000.0, mu_tread: 0.3, mu_flange: 0.3)),
+    }},
+    {items}
+)"#
+        );
+        let path = Path::new("t.ron");
+        let file = VehicleFile::parse(&text, path).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let VehicleFile::Topology(def) = &file else {
+            panic!("a topology")
+        };
+        let g = file.geometries(path).expect("conical geometry");
+        super::expand(def, &g)
+    }
+
+    const BODY: &str = r#"bodies: [(name: "carbody", role: Carbody, mass: 1.0e4,
+        inertia: (1.0e4, 1.0e4, 1.0e4), height: 1.5, free: [Y, Yaw])],"#;
+    const WHEELSETS: &str = r#"wheelsets: [(name: "f", type: "c", station: 4.0),
+        (name: "r", type: "c", station: -4.0)],"#;
+
+    fn refused(items: &str, field: &str, says: &str) {
+        let e = expanded(items).expect_err(items);
+        assert_eq!(e.field, field, "{}", e.message);
+        assert!(e.message.contains(says), "{}", e.message);
+    }
+
+    #[test]
+    fn the_base_expands() {
+        let vm = expanded(&format!("{BODY} {WHEELSETS}")).unwrap();
+        assert_eq!(vm.wheelsets.len(), 2);
+    }
+
+    #[test]
+    fn an_element_on_one_body_is_refused_at_its_second_end() {
+        refused(
+            &format!(
+                r#"{BODY} {WHEELSETS} elements: [SpringDamper(name: "s", from: (body: "f"),
+                to: (body: "{{f}}"), k: (1.0, 1.0, 1.0))]"#
+            ),
+            // `{f}` is not a body reference's syntax: the name is taken as written
+            "elements[0].to.body",
+            "unknown body",
+        );
+        refused(
+            &format!(
+                r#"{BODY} {WHEELSETS} elements: [SpringDamper(name: "s", from: (body: "f"),
+                to: (body: "ws1"), k: (1.0, 1.0, 1.0))]"#
+            ),
+            "elements[0].to.body",
+            "connects body \"ws1\" to itself",
+        );
+        refused(
+            &format!(
+                r#"{BODY} {WHEELSETS} elements: [RotationalSpringDamper(name: "s",
+                from: "carbody", to: "carbody", axis: Yaw, k: 1.0)]"#
+            ),
+            "elements[0].to",
+            "to itself",
+        );
+    }
+
+    #[test]
+    fn element_names_are_unique() {
+        refused(
+            &format!(
+                r#"{BODY} {WHEELSETS} elements: [
+                SpringDamper(name: "{{f}}.s", from: (body: "f"), to: (body: "carbody")),
+                SpringDamper(name: "ws1.s", from: (body: "r"), to: (body: "carbody"))]"#
+            ),
+            "elements[1].name",
+            "element \"ws1.s\" exists already (elements[0]",
+        );
+    }
+
+    #[test]
+    fn axes_tables_terms_and_directions_are_checked_at_their_fields() {
+        let e = |el: &str| format!("{BODY} {WHEELSETS} elements: [{el}]");
+        refused(
+            &e(
+                r#"BumpStop(name: "b", from: (body: "f"), to: (body: "carbody"), axis: Yaw,
+                clearance: 0.01, k: 1.0e6)"#,
+            ),
+            "elements[0].axis",
+            "X, Y or Z",
+        );
+        refused(
+            &e(
+                r#"BumpStop(name: "b", from: (body: "f"), to: (body: "carbody"), axis: Y,
+                clearance: 0.01, k: 0.0)"#,
+            ),
+            "elements[0].k",
+            "positive",
+        );
+        refused(
+            &e(
+                r#"TableSpring(name: "t", from: (body: "f"), to: (body: "carbody"), axis: Y,
+                deflection: [0.0, 0.0], force: [0.0, 1.0])"#,
+            ),
+            "elements[0].deflection[1]",
+            "strictly increasing",
+        );
+        refused(
+            &e(r#"LinearCombination(name: "l", frame: "carbody",
+                terms: [(body: "f", dir: Pitch, coef: 1.0)], k: 1.0)"#),
+            "elements[0].terms[0].dir",
+            "Y, Z, Roll or Yaw",
+        );
+        refused(
+            &format!(
+                r#"bodies: [(name: "carbody", role: Carbody, mass: 1.0e4,
+                inertia: (1.0e4, 1.0e4, 1.0e4), height: 1.5, free: [Y, Yaw, Z],
+                couplings: [(dir: Z, terms: [(body: "f", dir: Z, coef: 1.0)])])], {WHEELSETS}"#
+            ),
+            "bodies[0].couplings[0].dir",
+            "coupled and also free",
+        );
+    }
+
+    #[test]
+    fn an_error_in_a_replacement_names_the_replacement() {
+        let axle = r#"assemblies: {"axle": (
+                wheelsets: [(name: "w", type: "c", station: 0.0)],
+                elements: [SpringDamper(name: "{name}.s", from: (body: "w"), to: (body: "carbody"),
+                    k: (1.0, 1.0, 1.0))])},"#;
+        let place = |replace: &str| {
+            format!(
+                r#"{axle} {BODY} place: [(assembly: "axle", name: "a", station: 4.0),
+                (assembly: "axle", name: "b", station: -4.0, replace: [{replace}])]"#
+            )
+        };
+        // the replacement's own field, not the assembly's element it replaces
+        refused(
+            &place(
+                r#"Element(SpringDamper(name: "{name}.s", from: (body: "w"), to: (body: "carbody"),
+                k: (1.0, -1.0, 1.0)))"#,
+            ),
+            "place[1].replace[0].k[1]",
+            "must not be negative",
+        );
+        // the other placement keeps the assembly's own fields
+        let vm = expanded(&place(
+            r#"Element(SpringDamper(name: "{name}.s", from: (body: "w"), to: (body: "carbody"),
+                k: (2.0, 2.0, 2.0)))"#,
+        ))
+        .unwrap();
+        assert_eq!(vm.model.elements.len(), 2);
+    }
+}
