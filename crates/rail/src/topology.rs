@@ -36,9 +36,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// A vehicle file: the report's fixed-topology car (a template) or a topology.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-// one value per file read, never in bulk: the size difference does not matter
+// one value per file, read once: the size of the template's variant does not matter
 #[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum VehicleFile {
     /// `Vehicle(...)`: the report's car, a template.
     Vehicle(VehicleDef),
@@ -77,10 +77,15 @@ fn outermost_name(text: &str) -> Option<&str> {
     (end > 0).then(|| &rest[..end])
 }
 
-/// The error of `field` of the file at `path`.
+/// The error of `field` of the file at `path`, with the field's line in the file (the file
+/// read again to find it; no line if it cannot be read).
 pub fn field_error(path: &Path, e: FieldError) -> VehicleError {
+    let line = crate::text::read_to_string(path)
+        .ok()
+        .and_then(|text| crate::ron_source::SourceMap::new(&text).line_of(&e.field));
     VehicleError::Invalid {
         path: path.to_path_buf(),
+        line,
         field: e.field,
         message: e.message,
     }
@@ -101,12 +106,7 @@ impl VehicleFile {
     /// else as a `Vehicle(...)` template with RON's default options, exactly as template
     /// files have always been read (so `Some((a, b))` and `Polach((...))` keep their meaning).
     pub fn parse(text: &str, path: &Path) -> Result<VehicleFile, VehicleError> {
-        let syntax = |e: ron::error::SpannedError| VehicleError::Syntax {
-            path: path.to_path_buf(),
-            line: e.span.start.line,
-            column: e.span.start.col,
-            message: e.code.to_string(),
-        };
+        let syntax = |e: ron::error::SpannedError| vehicle::syntax_error(path, text, &e);
         if outermost_name(text) == Some("Topology") {
             ron_options()
                 .from_str::<TopologyDef>(text)

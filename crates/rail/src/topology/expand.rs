@@ -125,11 +125,19 @@ impl Walk {
         def: &TopologyDef,
         a: &AssemblyDef,
         field: &str,
+        origins: &Origins,
         origin: f64,
         placement: Option<String>,
         stack: &mut Vec<String>,
         c: &Conv,
     ) -> Result<(), FieldError> {
+        // the field of item `i` of a list: its replacement's, or the assembly's own
+        let at = |from: &[Option<String>], list: &str, i: usize| {
+            from.get(i)
+                .cloned()
+                .flatten()
+                .unwrap_or_else(|| format!("{field}{list}[{i}]"))
+        };
         let scope = self.scopes.len();
         self.scopes.push(Scope {
             locals: BTreeMap::new(),
@@ -138,7 +146,7 @@ impl Walk {
         });
         let pn = placement.as_deref();
         for (i, b) in a.bodies.iter().enumerate() {
-            let f = format!("{field}bodies[{i}]");
+            let f = at(&origins.bodies, "bodies", i);
             let name = placement_name(&b.name, pn, &format!("{f}.name"))?;
             let station = origin + c.v(&format!("{f}.station"), b.station, Quantity::Length)?;
             if self.scopes[scope]
@@ -160,7 +168,7 @@ impl Walk {
             });
         }
         for (i, w) in a.wheelsets.iter().enumerate() {
-            let f = format!("{field}wheelsets[{i}]");
+            let f = at(&origins.wheelsets, "wheelsets", i);
             if !def.wheelset_types.contains_key(&w.kind) {
                 return Err(FieldError::new(
                     format!("{f}.type"),
@@ -200,7 +208,7 @@ impl Walk {
             self.elements.push(PendingElement {
                 entry: e.clone(),
                 scope,
-                field: format!("{field}elements[{i}]"),
+                field: at(&origins.elements, "elements", i),
             });
         }
         let mut seen: Vec<(&str, f64)> = Vec::new();
@@ -243,12 +251,13 @@ impl Walk {
                 ));
             }
             let name = placement_name(&p.name, pn, &format!("{f}.name"))?;
-            let sub = replaced(sub, &p.replace, &f)?;
+            let (sub, origins) = replaced(sub, &p.replace, &f)?;
             stack.push(p.assembly.clone());
             self.assembly(
                 def,
                 &sub,
                 &format!("assemblies.{}.", p.assembly),
+                &origins,
                 origin + station,
                 Some(name),
                 stack,
@@ -260,13 +269,28 @@ impl Walk {
     }
 }
 
-/// `a` with the items of `replace` put in place of those of the same local name.
+/// Where the items of a placed assembly are written: `None` for an item as the assembly
+/// declares it, the replacement's field (`place[1].replace[0]`) for one replaced.
+#[derive(Default)]
+struct Origins {
+    bodies: Vec<Option<String>>,
+    wheelsets: Vec<Option<String>>,
+    elements: Vec<Option<String>>,
+}
+
+/// `a` with the items of `replace` put in place of those of the same local name, and where
+/// each replaced item is written.
 fn replaced(
     a: &AssemblyDef,
     replace: &[Replacement],
     field: &str,
-) -> Result<AssemblyDef, FieldError> {
+) -> Result<(AssemblyDef, Origins), FieldError> {
     let mut out = a.clone();
+    let mut origins = Origins {
+        bodies: vec![None; a.bodies.len()],
+        wheelsets: vec![None; a.wheelsets.len()],
+        elements: vec![None; a.elements.len()],
+    };
     for (i, r) in replace.iter().enumerate() {
         let f = format!("{field}.replace[{i}]");
         let missing = |n: &str| {
@@ -277,20 +301,26 @@ fn replaced(
         };
         match r {
             Replacement::Body(b) => {
-                let slot = out.bodies.iter_mut().find(|x| x.name == b.name);
-                *slot.ok_or_else(|| missing(&b.name))? = b.clone();
+                let k = out.bodies.iter().position(|x| x.name == b.name);
+                let k = k.ok_or_else(|| missing(&b.name))?;
+                out.bodies[k] = b.clone();
+                origins.bodies[k] = Some(f.clone());
             }
             Replacement::Wheelset(w) => {
-                let slot = out.wheelsets.iter_mut().find(|x| x.name == w.name);
-                *slot.ok_or_else(|| missing(&w.name))? = w.clone();
+                let k = out.wheelsets.iter().position(|x| x.name == w.name);
+                let k = k.ok_or_else(|| missing(&w.name))?;
+                out.wheelsets[k] = w.clone();
+                origins.wheelsets[k] = Some(f.clone());
             }
             Replacement::Element(e) => {
-                let slot = out.elements.iter_mut().find(|x| x.name() == e.name());
-                *slot.ok_or_else(|| missing(e.name()))? = e.clone();
+                let k = out.elements.iter().position(|x| x.name() == e.name());
+                let k = k.ok_or_else(|| missing(e.name()))?;
+                out.elements[k] = e.clone();
+                origins.elements[k] = Some(f.clone());
             }
         }
     }
-    Ok(out)
+    Ok((out, origins))
 }
 
 /// Resolves the names of one scope once the wheelsets are numbered.
@@ -412,7 +442,63 @@ fn ratio(c: &Conv, field: &str, coef: f64, to: Dir, of: Dir) -> Result<f64, Fiel
     }
 }
 
+/// `axis` is a rotation (`rotation`) or a translation, as the element needs.
+fn axis_kind(axis: Dir, rotation: bool, field: &str) -> Result<(), FieldError> {
+    if axis.is_rotation() == rotation {
+        Ok(())
+    } else {
+        Err(FieldError::new(
+            field,
+            format!(
+                "the axis must be {}, got {axis:?}",
+                if rotation {
+                    "Roll, Pitch or Yaw"
+                } else {
+                    "X, Y or Z"
+                }
+            ),
+        ))
+    }
+}
+
+/// An element whose two ends are on one body acts on nothing: refused at the field of its
+/// second end (`to`, or `to.body` of a marker).
+fn two_bodies(from: &str, to: &str, field: String) -> Result<(), FieldError> {
+    if from == to {
+        Err(FieldError::new(
+            field,
+            format!(
+                "the element connects body {to:?} to itself (its `from` and `to` are on the \
+                 same body, so it would act on nothing)"
+            ),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 fn element(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec, FieldError> {
+    let spec = element_spec(e, n, c)?;
+    let f = |s: &str| n.field(s);
+    let ends = match &spec {
+        ElementSpec::Force(d) => d.bodies().map(|(a, b)| (a.to_string(), b.to_string())),
+        ElementSpec::SpringSlider(d) => Some((d.from.clone(), d.to.clone())),
+        ElementSpec::Plugin(_) => None,
+    };
+    if let Some((a, b)) = ends {
+        let marker = matches!(
+            e,
+            ElementEntry::SpringDamper(_)
+                | ElementEntry::Bushing(_)
+                | ElementEntry::TableSpring(_)
+                | ElementEntry::BumpStop(_)
+        );
+        two_bodies(&a, &b, f(if marker { "to.body" } else { "to" }))?;
+    }
+    Ok(spec)
+}
+
+fn element_spec(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec, FieldError> {
     let f = |s: &str| n.field(s);
     Ok(match e {
         ElementEntry::SpringDamper(d) => {
@@ -438,6 +524,7 @@ fn element(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec, Fie
             ElementSpec::Force(ElementDef::Bushing(d))
         }
         ElementEntry::RotationalSpringDamper(d) => {
+            axis_kind(d.axis, true, &f("axis"))?;
             let mut d = d.clone();
             d.name = n.text(&d.name, &f("name"))?;
             d.from = n.body(&d.from, &f("from"))?;
@@ -456,6 +543,28 @@ fn element(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec, Fie
             ElementSpec::Force(ElementDef::CoulombFriction(d))
         }
         ElementEntry::TableSpring(d) => {
+            axis_kind(d.axis, false, &f("axis"))?;
+            if d.deflection.len() != d.force.len() || d.deflection.len() < 2 {
+                return Err(FieldError::new(
+                    f("force"),
+                    format!(
+                        "the table needs at least two points, as many forces as deflections \
+                         (got {} deflections and {} forces)",
+                        d.deflection.len(),
+                        d.force.len()
+                    ),
+                ));
+            }
+            if let Some(i) = d
+                .deflection
+                .windows(2)
+                .position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+            {
+                return Err(FieldError::new(
+                    f(&format!("deflection[{}]", i + 1)),
+                    "the deflections must be strictly increasing",
+                ));
+            }
             let mut d = d.clone();
             d.name = n.text(&d.name, &f("name"))?;
             d.from = n.marker(&d.from, &f("from"), c)?;
@@ -470,12 +579,13 @@ fn element(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec, Fie
             ElementSpec::Force(ElementDef::TableSpring(d))
         }
         ElementEntry::BumpStop(d) => {
+            axis_kind(d.axis, false, &f("axis"))?;
             let mut d = d.clone();
             d.name = n.text(&d.name, &f("name"))?;
             d.from = n.marker(&d.from, &f("from"), c)?;
             d.to = n.marker(&d.to, &f("to"), c)?;
             d.clearance = c.nonneg(&f("clearance"), d.clearance, lin_q(d.axis))?;
-            d.k = c.nonneg(&f("k"), d.k, stiff_q(d.axis))?;
+            d.k = c.pos(&f("k"), d.k, stiff_q(d.axis))?;
             d.c = c.nonneg(&f("c"), d.c, damp_q(d.axis))?;
             ElementSpec::Force(ElementDef::BumpStop(d))
         }
@@ -495,6 +605,15 @@ fn element(e: &ElementEntry, n: &Names<'_>, c: &Conv) -> Result<ElementSpec, Fie
                 .enumerate()
                 .map(|(i, t)| {
                     let tf = f(&format!("terms[{i}]"));
+                    if matches!(t.dir, Dir::X | Dir::Pitch) {
+                        return Err(FieldError::new(
+                            format!("{tf}.dir"),
+                            format!(
+                                "a linear combination's terms are Y, Z, Roll or Yaw, not {:?}",
+                                t.dir
+                            ),
+                        ));
+                    }
                     Ok(CombinationTerm {
                         body: n.body(&t.body, &format!("{tf}.body"))?,
                         dir: t.dir,
@@ -532,43 +651,10 @@ pub fn gravity(c: &Conv, g: Option<f64>) -> Result<f64, FieldError> {
 /// every wheelset type (the wheelsets' centres are at the nominal rolling radius).
 ///
 /// # Errors
-/// An element whose two ends are on one body acts on nothing (the core refuses it when the
-/// model is built): refused here already, naming the field of its second end.
-fn self_connection(
-    spec: &ElementSpec,
-    entry: &ElementEntry,
-    field: &str,
-) -> Result<(), FieldError> {
-    let ends = match spec {
-        ElementSpec::Force(d) => d.bodies(),
-        ElementSpec::SpringSlider(d) => Some((d.from.as_str(), d.to.as_str())),
-        ElementSpec::Plugin(_) => None,
-    };
-    match ends {
-        Some((a, b)) if a == b => {
-            let marked = matches!(
-                entry,
-                ElementEntry::SpringDamper(_)
-                    | ElementEntry::Bushing(_)
-                    | ElementEntry::TableSpring(_)
-                    | ElementEntry::BumpStop(_)
-            );
-            Err(FieldError::new(
-                format!("{field}.to{}", if marked { ".body" } else { "" }),
-                format!(
-                    "the element connects body {a:?} to itself (an element between a body and \
-                     itself acts on nothing)"
-                ),
-            ))
-        }
-        _ => Ok(()),
-    }
-}
-
 /// A [`FieldError`] naming the field: an unknown body, wheelset type or assembly, a name
-/// declared twice, an element between a body and itself, an assembly placed twice at one
-/// station or inside itself, a mass or a free direction's inertia that is not positive, a
-/// cycle of couplings, a value that cannot be converted.
+/// declared twice (a body, a wheelset or an element), an element between a body and itself,
+/// an assembly placed twice at one station or inside itself, a mass or a free direction's
+/// inertia that is not positive, a cycle of couplings, a value that cannot be converted.
 pub fn expand(
     def: &TopologyDef,
     geometries: &BTreeMap<String, Arc<dyn WheelsetGeometry>>,
@@ -583,7 +669,16 @@ pub fn expand(
         );
     }
     let mut walk = Walk::default();
-    walk.assembly(def, &def.root(), "", 0.0, None, &mut Vec::new(), &c)?;
+    walk.assembly(
+        def,
+        &def.root(),
+        "",
+        &Origins::default(),
+        0.0,
+        None,
+        &mut Vec::new(),
+        &c,
+    )?;
     if walk.wheelsets.is_empty() {
         return Err(FieldError::new(
             "wheelsets",
@@ -717,10 +812,28 @@ pub fn expand(
                 ));
             }
         }
+        for (i, d) in e.free.iter().enumerate() {
+            if e.free[..i].contains(d) {
+                return Err(FieldError::new(
+                    f(&format!("free[{i}]")),
+                    format!("{d:?} is listed twice"),
+                ));
+            }
+        }
         let mut masters = Vec::new();
         let mut couplings = Vec::new();
         for (ci, cp) in e.couplings.iter().enumerate() {
             let cf = f(&format!("couplings[{ci}]"));
+            if e.free.contains(&cp.dir) || e.couplings[..ci].iter().any(|x| x.dir == cp.dir) {
+                return Err(FieldError::new(
+                    format!("{cf}.dir"),
+                    format!(
+                        "{:?} is coupled and also free or coupled already (a direction is \
+                         free, coupled once, or fixed)",
+                        cp.dir
+                    ),
+                ));
+            }
             let mut terms = Vec::new();
             for (ti, t) in cp.terms.iter().enumerate() {
                 let tf = format!("{cf}.terms[{ti}]");
@@ -772,6 +885,7 @@ pub fn expand(
         bodies.push(others[i].0.clone());
     }
     let mut elements = Vec::new();
+    let mut element_names: BTreeMap<String, &str> = BTreeMap::new();
     for e in &walk.elements {
         let n = Names {
             walk: &walk,
@@ -781,7 +895,16 @@ pub fn expand(
             field: &e.field,
         };
         let spec = element(&e.entry, &n, &c)?;
-        self_connection(&spec, &e.entry, &e.field)?;
+        if let Some(first) = element_names.insert(spec.name().to_string(), &e.field) {
+            return Err(FieldError::new(
+                format!("{}.name", e.field),
+                format!(
+                    "element {:?} exists already ({first}; in an assembly placed more than \
+                     once, write `{{name}}` or a body's `{{X}}` in its elements' names)",
+                    spec.name()
+                ),
+            ));
+        }
         elements.push(spec);
     }
     Ok(VehicleModel {
@@ -794,4 +917,170 @@ pub fn expand(
         wheelsets,
         roles,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::VehicleFile;
+    use std::path::Path;
+
+    /// A wagon-like file: a carbody on two conical wheelsets, `items` inserted among its
+    /// top-level fields.
+    fn expanded(items: &str) -> Result<super::VehicleModel, super::FieldError> {
+        let text = format!(
+            r#"Topology(
+    name: "t",
+    units: si,
+    rails: (stiffness: 1.0e10, damping: 1.0e6),
+    wheelset_types: {{
+        "c": (weight: 10000.0, roll_inertia: 600.0, spin_inertia: 60.0, yaw_inertia: 600.0,
+            contact: (geometry: Conical(r0: 0.46, a: 0.75, lambda: 0.2),
+                tread: (f11: 7.0e6, f12: 0.0, f22: 0.0, f33: 7.0e6),
+                flange: (f11: 7.0e6, f12: 0.0, f22: 0.0, f33: 7.0e6),
+                nominal_load: 50000.0, mu_tread: 0.3, mu_flange: 0.3)),
+    }},
+    {items}
+)"#
+        );
+        let path = Path::new("t.ron");
+        let file = VehicleFile::parse(&text, path).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let VehicleFile::Topology(def) = &file else {
+            panic!("a topology")
+        };
+        let g = file.geometries(path).expect("conical geometry");
+        super::expand(def, &g)
+    }
+
+    const BODY: &str = r#"bodies: [(name: "carbody", role: Carbody, mass: 1.0e4,
+        inertia: (1.0e4, 1.0e4, 1.0e4), height: 1.5, free: [Y, Yaw])],"#;
+    const WHEELSETS: &str = r#"wheelsets: [(name: "f", type: "c", station: 4.0),
+        (name: "r", type: "c", station: -4.0)],"#;
+
+    fn refused(items: &str, field: &str, says: &str) {
+        let e = expanded(items).expect_err(items);
+        assert_eq!(e.field, field, "{}", e.message);
+        assert!(e.message.contains(says), "{}", e.message);
+    }
+
+    #[test]
+    fn the_base_expands() {
+        let vm = expanded(&format!("{BODY} {WHEELSETS}")).unwrap();
+        assert_eq!(vm.wheelsets.len(), 2);
+    }
+
+    #[test]
+    fn an_element_on_one_body_is_refused_at_its_second_end() {
+        refused(
+            &format!(
+                r#"{BODY} {WHEELSETS} elements: [SpringDamper(name: "s", from: (body: "f"),
+                to: (body: "{{f}}"), k: (1.0, 1.0, 1.0))]"#
+            ),
+            // `{f}` is not a body reference's syntax: the name is taken as written
+            "elements[0].to.body",
+            "unknown body",
+        );
+        refused(
+            &format!(
+                r#"{BODY} {WHEELSETS} elements: [SpringDamper(name: "s", from: (body: "f"),
+                to: (body: "ws1"), k: (1.0, 1.0, 1.0))]"#
+            ),
+            "elements[0].to.body",
+            "connects body \"ws1\" to itself",
+        );
+        refused(
+            &format!(
+                r#"{BODY} {WHEELSETS} elements: [RotationalSpringDamper(name: "s",
+                from: "carbody", to: "carbody", axis: Yaw, k: 1.0)]"#
+            ),
+            "elements[0].to",
+            "to itself",
+        );
+    }
+
+    #[test]
+    fn element_names_are_unique() {
+        refused(
+            &format!(
+                r#"{BODY} {WHEELSETS} elements: [
+                SpringDamper(name: "{{f}}.s", from: (body: "f"), to: (body: "carbody")),
+                SpringDamper(name: "ws1.s", from: (body: "r"), to: (body: "carbody"))]"#
+            ),
+            "elements[1].name",
+            "element \"ws1.s\" exists already (elements[0]",
+        );
+    }
+
+    #[test]
+    fn axes_tables_terms_and_directions_are_checked_at_their_fields() {
+        let e = |el: &str| format!("{BODY} {WHEELSETS} elements: [{el}]");
+        refused(
+            &e(
+                r#"BumpStop(name: "b", from: (body: "f"), to: (body: "carbody"), axis: Yaw,
+                clearance: 0.01, k: 1.0e6)"#,
+            ),
+            "elements[0].axis",
+            "X, Y or Z",
+        );
+        refused(
+            &e(
+                r#"BumpStop(name: "b", from: (body: "f"), to: (body: "carbody"), axis: Y,
+                clearance: 0.01, k: 0.0)"#,
+            ),
+            "elements[0].k",
+            "positive",
+        );
+        refused(
+            &e(
+                r#"TableSpring(name: "t", from: (body: "f"), to: (body: "carbody"), axis: Y,
+                deflection: [0.0, 0.0], force: [0.0, 1.0])"#,
+            ),
+            "elements[0].deflection[1]",
+            "strictly increasing",
+        );
+        refused(
+            &e(r#"LinearCombination(name: "l", frame: "carbody",
+                terms: [(body: "f", dir: Pitch, coef: 1.0)], k: 1.0)"#),
+            "elements[0].terms[0].dir",
+            "Y, Z, Roll or Yaw",
+        );
+        refused(
+            &format!(
+                r#"bodies: [(name: "carbody", role: Carbody, mass: 1.0e4,
+                inertia: (1.0e4, 1.0e4, 1.0e4), height: 1.5, free: [Y, Yaw, Z],
+                couplings: [(dir: Z, terms: [(body: "f", dir: Z, coef: 1.0)])])], {WHEELSETS}"#
+            ),
+            "bodies[0].couplings[0].dir",
+            "coupled and also free",
+        );
+    }
+
+    #[test]
+    fn an_error_in_a_replacement_names_the_replacement() {
+        let axle = r#"assemblies: {"axle": (
+                wheelsets: [(name: "w", type: "c", station: 0.0)],
+                elements: [SpringDamper(name: "{name}.s", from: (body: "w"), to: (body: "carbody"),
+                    k: (1.0, 1.0, 1.0))])},"#;
+        let place = |replace: &str| {
+            format!(
+                r#"{axle} {BODY} place: [(assembly: "axle", name: "a", station: 4.0),
+                (assembly: "axle", name: "b", station: -4.0, replace: [{replace}])]"#
+            )
+        };
+        // the replacement's own field, not the assembly's element it replaces
+        refused(
+            &place(
+                r#"Element(SpringDamper(name: "{name}.s", from: (body: "w"), to: (body: "carbody"),
+                k: (1.0, -1.0, 1.0)))"#,
+            ),
+            "place[1].replace[0].k[1]",
+            "must not be negative",
+        );
+        // the other placement keeps the assembly's own fields
+        let vm = expanded(&place(
+            r#"Element(SpringDamper(name: "{name}.s", from: (body: "w"), to: (body: "carbody"),
+                k: (2.0, 2.0, 2.0)))"#,
+        ))
+        .unwrap();
+        assert_eq!(vm.model.elements.len(), 2);
+    }
 }
