@@ -13,6 +13,10 @@
 //! entry `p.key` (the key without its quotes); a variant's name is not part of a path, and a
 //! group of parentheses with a single unnamed value in it (a newtype variant written
 //! `Element(SpringDamper(...))`, `Some(...)`) has the path of its value.
+//!
+//! [`unwrap_double_parens`] makes the newtype variants of a file read alike in both spellings
+//! under RON's `UNWRAP_VARIANT_NEWTYPES` extension (`Polach((k_a: 1.0, ...))` and
+//! `Polach(k_a: 1.0, ...)`, `Some((a, b))` and `Some(a, b)`).
 
 use std::collections::HashMap;
 
@@ -443,6 +447,44 @@ fn canonical(path: &str) -> String {
     out
 }
 
+/// `text` with the inner parentheses of every `Name((...))` (a name, a group of parentheses
+/// holding nothing but one group of parentheses) replaced by spaces, so that lines and columns
+/// stay where they were. Under RON's `UNWRAP_VARIANT_NEWTYPES` a newtype variant is written
+/// `Name(...)`, its value's own parentheses left out; this lets a file keep them, as plain RON
+/// writes them (`creep_law: Polach((k_a: 1.0, k_s: 1.0, spin: false))`,
+/// `flange: Some((0.008, 1.2, 0.012, 0.035))`).
+pub fn unwrap_double_parens(text: &str) -> String {
+    let toks = tokens(text);
+    let close = matching(&toks);
+    let close_of = |open: usize| close[open];
+    let mut blank = Vec::new();
+    for k in 0..toks.len().saturating_sub(2) {
+        if toks[k].kind == Kind::Ident
+            && toks[k + 1].kind == Kind::Open('(')
+            && toks[k + 2].kind == Kind::Open('(')
+        {
+            let Some(inner) = close_of(k + 2) else {
+                continue;
+            };
+            let mut after = inner + 1;
+            if toks.get(after).map(|t| t.kind) == Some(Kind::Comma) {
+                after += 1;
+            }
+            if toks.get(after).map(|t| t.kind) == Some(Kind::Close(')'))
+                && close_of(k + 1) == Some(after)
+            {
+                blank.push(toks[k + 2].start);
+                blank.push(toks[inner].start);
+            }
+        }
+    }
+    let mut out = text.to_string();
+    for b in blank {
+        out.replace_range(b..b + 1, " ");
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -518,16 +560,33 @@ Topology(
         assert_eq!(m.line_of("bodies[0].mass"), Some(3));
         for text in ["", ")", "(((", "[,,]", "{:}", "\"open", "r#\"x", "/* open"] {
             let _ = SourceMap::new(text);
+            let _ = unwrap_double_parens(text);
         }
     }
 
     #[test]
     fn deep_and_long_text_is_mapped() {
-        // far deeper than RON reads, and half a million nested newtypes: mapped (no stack
-        // overflow; the scan is linear), the innermost values beyond the depth limit unnamed
+        // far deeper than RON reads, and a million nested newtypes
         let deep = format!("{}{}", "(".repeat(100_000), ")".repeat(100_000));
         let _ = SourceMap::new(&deep).field_at(1, 50_000);
         let newtypes = "a(".repeat(500_000) + &")".repeat(500_000);
+        assert_eq!(unwrap_double_parens(&newtypes).len(), newtypes.len());
         let _ = SourceMap::new(&newtypes);
+        let doubled = "a((".repeat(100_000);
+        let _ = unwrap_double_parens(&doubled);
+    }
+
+    #[test]
+    fn double_parentheses_of_newtypes_are_blanked_in_place() {
+        let t = "a: Polach((k_a: 1.0)), b: Some((1.0, 2.0),), c: (( 1 )), d: V((1), 2)";
+        let u = unwrap_double_parens(t);
+        assert_eq!(
+            u,
+            "a: Polach( k_a: 1.0 ), b: Some( 1.0, 2.0 ,), c: (( 1 )), d: V((1), 2)"
+        );
+        assert_eq!(u.len(), t.len());
+        // strings and comments are left alone
+        let s = "x: \"Some((1))\", // Some((2))\n";
+        assert_eq!(unwrap_double_parens(s), s);
     }
 }

@@ -55,28 +55,6 @@ pub fn ron_options() -> ron::Options {
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
 }
 
-/// The first identifier of a RON text after its comments and `#![...]` attributes: the
-/// name of its outermost struct.
-fn outermost_name(text: &str) -> Option<&str> {
-    let mut rest = text;
-    loop {
-        rest = rest.trim_start();
-        if let Some(r) = rest.strip_prefix("//") {
-            rest = r.split_once('\n').map_or("", |(_, after)| after);
-        } else if let Some(r) = rest.strip_prefix("/*") {
-            rest = r.split_once("*/").map_or("", |(_, after)| after);
-        } else if let Some(r) = rest.strip_prefix("#!") {
-            rest = r.split_once(']').map_or("", |(_, after)| after);
-        } else {
-            break;
-        }
-    }
-    let end = rest
-        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
-        .unwrap_or(rest.len());
-    (end > 0).then(|| &rest[..end])
-}
-
 /// The error of `field` of the file at `path`, with the field's line in the file (the file
 /// read again to find it; no line if it cannot be read).
 pub fn field_error(path: &Path, e: FieldError) -> VehicleError {
@@ -101,22 +79,14 @@ impl VehicleFile {
         Self::parse(&text, path)
     }
 
-    /// Parse the text of a vehicle file (`path` names it in errors). The file's outermost
-    /// name says which form it is: a `Topology(...)` is read with [`ron_options`]; anything
-    /// else as a `Vehicle(...)` template with RON's default options, exactly as template
-    /// files have always been read (so `Some((a, b))` and `Polach((...))` keep their meaning).
+    /// Parse the text of a vehicle file (`path` names it in errors). A newtype variant may
+    /// be written with its value's own parentheses or without them (`Polach((k_a: ...))` or
+    /// `Polach(k_a: ...)`, `Some((a, b))` or `Some(a, b)`,
+    /// [`crate::ron_source::unwrap_double_parens`]).
     pub fn parse(text: &str, path: &Path) -> Result<VehicleFile, VehicleError> {
-        let syntax = |e: ron::error::SpannedError| vehicle::syntax_error(path, text, &e);
-        if outermost_name(text) == Some("Topology") {
-            ron_options()
-                .from_str::<TopologyDef>(text)
-                .map(VehicleFile::Topology)
-                .map_err(syntax)
-        } else {
-            ron::from_str::<VehicleDef>(text)
-                .map(VehicleFile::Vehicle)
-                .map_err(syntax)
-        }
+        ron_options()
+            .from_str(&crate::ron_source::unwrap_double_parens(text))
+            .map_err(|e| vehicle::syntax_error(path, text, &e))
     }
 
     /// The file's unit system.
@@ -252,21 +222,5 @@ impl VehicleFile {
     ) -> Result<VehicleModel, VehicleError> {
         let t = self.topology(path, geometries)?;
         expand::expand(&t, geometries).map_err(|e| field_error(path, e))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_outermost_name_follows_comments_and_attributes() {
-        assert_eq!(outermost_name("Vehicle(name: \"a\")"), Some("Vehicle"));
-        assert_eq!(
-            outermost_name("// a car\n/* block */\n#![enable(implicit_some)]\n  Topology(\n"),
-            Some("Topology")
-        );
-        assert_eq!(outermost_name("// only a comment"), None);
-        assert_eq!(outermost_name("(x: 1)"), None);
     }
 }
