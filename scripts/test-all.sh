@@ -32,9 +32,10 @@ step "formatting" cargo fmt --all --check
 step "clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
 step "tests" cargo test --workspace --quiet
 cp "$log" "$tests_log"
-# the study examples of docs/validation.md run as written (debug build, about 45 s together)
+# the study examples of docs/validation.md run (with the test profile, whose build of the
+# workspace `cargo test` has just made: no second, unoptimised build)
 for example in report_comparison spiral_length_study curvature_study; do
-    step "example $example" cargo run --quiet --example "$example"
+    step "example $example" cargo run --quiet --profile test --example "$example"
 done
 # a real single-node Slurm cluster runs a planned batch (skipped, saying why, when not root)
 step "slurm" bash scripts/slurm-test.sh
