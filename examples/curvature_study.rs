@@ -1,4 +1,4 @@
-//! Regenerates the README's curvature-study table: the report's Table 3.2 layout (leading outer
+//! Regenerates docs/validation.md's curvature-study table: the report's Table 3.2 layout (leading outer
 //! wheel lateral force and work, steady state, peak and the peak's increase over the steady
 //! value, and the force's peak low-pass filtered at 20 Hz) for the six baseline cars entering 2.5, 5, 10 and 20 degree curves through the
 //! baseline 150 ft spiral at the balance speeds of Table 3.1 (90, 60, 45 and 30 ft/s, 6 in

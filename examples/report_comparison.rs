@@ -1,4 +1,4 @@
-//! Regenerates the README's comparison with the DYCURV report (Table 3.3, new wheels, and the
+//! Regenerates docs/validation.md's comparison with the DYCURV report (Table 3.3, new wheels, and the
 //! flange-contact times of sections 3.2 to 3.4): runs the three new-wheel baseline cars with
 //! CVODE on the baseline scenario and prints a Markdown table; then a second one with the
 //! settled front-truck wheelsets and the rear truck's first flange contact, against the values
