@@ -49,8 +49,10 @@ if ! command -v slurmctld >/dev/null 2>&1 || ! command -v slurmd >/dev/null 2>&1
 fi
 
 if [ -z "${DYCURV:-}" ]; then
-    cargo build --quiet --profile test --bin dycurv
-    DYCURV="$PWD/target/debug/dycurv"
+    # with the examples, so that the dev-dependencies' features are those of `cargo test`
+    # and its build is reused rather than redone
+    cargo build --quiet --profile test --bin dycurv --examples
+    DYCURV="${CARGO_TARGET_DIR:-$PWD/target}/debug/dycurv"
 fi
 # the time limit counts from here: the package install and the build above take what they take
 deadline=$((SECONDS + ${SLURM_TEST_TIMEOUT:-180}))

@@ -404,33 +404,25 @@ impl Names<'_> {
     }
 }
 
-fn lin_q(dir: Dir) -> Quantity {
+/// The quantity of a value along `dir`: `rotation` about an axis, else `translation`.
+fn along(dir: Dir, rotation: Quantity, translation: Quantity) -> Quantity {
     if dir.is_rotation() {
-        Quantity::Angle
+        rotation
     } else {
-        Quantity::Length
+        translation
     }
+}
+fn lin_q(dir: Dir) -> Quantity {
+    along(dir, Quantity::Angle, Quantity::Length)
 }
 fn force_q(dir: Dir) -> Quantity {
-    if dir.is_rotation() {
-        Quantity::Moment
-    } else {
-        Quantity::Force
-    }
+    along(dir, Quantity::Moment, Quantity::Force)
 }
 fn stiff_q(dir: Dir) -> Quantity {
-    if dir.is_rotation() {
-        Quantity::RotationalStiffness
-    } else {
-        Quantity::Stiffness
-    }
+    along(dir, Quantity::RotationalStiffness, Quantity::Stiffness)
 }
 fn damp_q(dir: Dir) -> Quantity {
-    if dir.is_rotation() {
-        Quantity::RotationalDamping
-    } else {
-        Quantity::Damping
-    }
+    along(dir, Quantity::RotationalDamping, Quantity::Damping)
 }
 
 /// A coefficient relating direction `of` to direction `to` (`to = coef * of`) in SI.
