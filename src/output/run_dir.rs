@@ -422,6 +422,18 @@ fn clean_previous_run(root: &Path) -> Result<(), OutputError> {
     if entries.is_empty() {
         return Ok(());
     }
+    // a run killed while it wrote its first marker leaves nothing but that marker's temporary
+    // file: the folder is a dycurv run's, never finished
+    let first_marker = partial_name(INCOMPLETE_MARKER);
+    if entries
+        .iter()
+        .all(|e| e.file_name() == first_marker.as_str())
+    {
+        for e in &entries {
+            fs::remove_file(e.path()).map_err(|err| OutputError::io("remove", e.path(), err))?;
+        }
+        return Ok(());
+    }
     let manifest = root.join(MANIFEST);
     let marker = root.join(INCOMPLETE_MARKER);
     if !manifest.is_file() && !marker.is_file() {
@@ -691,6 +703,29 @@ mod tests {
         );
         dir.finish().unwrap();
         fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[test]
+    fn a_folder_killed_while_its_first_marker_was_written_is_reused() {
+        let root = std::env::temp_dir().join(format!("dycurv-rundir-first-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&root);
+        fs::create_dir_all(&root).unwrap();
+        fs::write(root.join(partial_name(INCOMPLETE_MARKER)), b"half").unwrap();
+        let dir = RunDir::create(&root, "dycurv test").expect("reused");
+        dir.finish().unwrap();
+        assert!(!root.join(partial_name(INCOMPLETE_MARKER)).exists());
+        // anything else beside it keeps the folder foreign
+        let other = root.with_extension("foreign");
+        let _ = fs::remove_dir_all(&other);
+        fs::create_dir_all(&other).unwrap();
+        fs::write(other.join(partial_name(INCOMPLETE_MARKER)), b"half").unwrap();
+        fs::write(other.join("notes.txt"), b"mine").unwrap();
+        assert!(matches!(
+            RunDir::create(&other, "dycurv test"),
+            Err(OutputError::ForeignDirectory(_))
+        ));
+        fs::remove_dir_all(&root).unwrap();
+        fs::remove_dir_all(&other).unwrap();
     }
 
     #[test]
