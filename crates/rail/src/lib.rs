@@ -6,6 +6,7 @@
 
 pub mod contact_geometry;
 pub mod creep;
+pub mod elastic_contact;
 pub mod irregular_track;
 pub mod plausibility;
 pub mod profile;
