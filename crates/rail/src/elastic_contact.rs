@@ -1,6 +1,12 @@
 //! Elastic wheel/rail normal contact: the normal force of each contact patch follows from the
 //! penetration of wheel into rail (Hertz), so a wheel can unload, lift off, fly and land.
 
+pub mod element;
 pub mod geometry;
+pub mod hertz;
+pub mod modes;
 
 pub use geometry::{ConicalGap, ElasticGeometry, GapPoint};
+pub use element::{ElasticParams, ElasticWheelRail, RailVertical};
+pub use hertz::{hunt_crossley, HertzLaw, PatchStiffness, ShapeTable};
+pub use modes::{wheel_label, GuardKind, PatchGuard, PatchState};

@@ -49,7 +49,9 @@ use nalgebra::Vector3;
 use std::sync::Arc;
 
 mod modes;
+mod motion;
 use modes::pack;
+pub(crate) use motion::WheelsetMotion;
 pub use modes::{wheel_modes, ContactGuard, WheelMode};
 
 /// A wheel of the wheelset.
@@ -340,7 +342,7 @@ impl PatchOut {
 /// creep forces `c`: `k_C nk + i_C Fx + j_C Fy` with `i_C = (1, 0, 0)`,
 /// `j_C = (0, cos, sin)`, `k_C = (0, -sin, cos)` ([`ContactFrame::rotated_about_x`]).
 #[inline]
-fn patch_frame_force(fr: &ContactFrame, nk: f64, c: &CreepForces) -> Vector3<f64> {
+pub(crate) fn patch_frame_force(fr: &ContactFrame, nk: f64, c: &CreepForces) -> Vector3<f64> {
     Vector3::new(
         c.fx,
         fr.normal.y * nk + fr.lateral.y * c.fy,
@@ -457,38 +459,9 @@ impl WheelRailContact {
         own: &[f64],
         out: &mut [Patch; 4],
     ) -> Result<(), EvalError> {
-        let b = &ctx.bodies[self.body];
         let (ml, mr) = wheel_modes(mode);
         let (el, er) = self.excursions(ctx, own);
-        let phi = b.q[3];
-        let psi = b.q[5];
-        let f = &b.frame;
-        let v = ctx.speed;
-        // creepages as `creep::creepages` (reference speed `max(V, 1 mm/s)`), with the
-        // reciprocal speed formed once for the four patches
-        let v_ref = v.max(1e-3);
-        if !v_ref.is_finite() {
-            return Err(EvalError::Fatal(format!(
-                "{}: reference speed {v} is not finite",
-                self.name
-            )));
-        }
-        let inv_v = 1.0 / v_ref;
-        // absolute angular velocity of the wheelset (track-frame components), spin about the
-        // yawed and rolled axle a = (-psi, 1, phi)
-        let om = b.spin;
-        let w_abs = Vector3::new(
-            b.v[3] + v * f.bank_ds - psi * om,
-            om,
-            b.v[5] + v * f.kappa + phi * om,
-        );
-        // inertial velocity of the centre of mass, track-frame components
-        let h_cg = b.height + b.q[2];
-        let v_cg = Vector3::new(
-            v * (1.0 - f.kappa * b.q[1]),
-            b.v[1] - v * f.bank_ds * h_cg,
-            b.v[2] + v * f.bank_ds * (b.q[1] - f.bank_axis_y),
-        );
+        let motion = WheelsetMotion::new(ctx, self.body, &self.name)?;
         for (k, (side, flange)) in [
             (Side::Left, false),
             (Side::Left, true),
@@ -541,23 +514,7 @@ impl WheelRailContact {
                 let g = self.p.geometry.tread(side, e).map_err(Self::lookup_err)?;
                 (g, None)
             };
-            // contact angle in the track frame and the patch frame (report Fig. A.4)
-            let angle = match side {
-                Side::Left => g.delta + phi,
-                Side::Right => -(g.delta - phi),
-            };
-            let frame = ContactFrame::rotated_about_x(angle);
-            let n = frame.normal;
-            // contact point relative to the centre of mass: yawed lever plus the longitudinal
-            // shift of the contact point with yaw (report Fig. A.6: r psi tan(delta + phi))
-            let dx = g.z * psi * n.y / n.z;
-            let rho = Vector3::new(-psi * g.y + dx, g.y, g.z);
-            let v_rel = v_cg + w_abs.cross(&rho);
-            let xi = Creepages {
-                xi_x: v_rel.dot(&frame.longitudinal) * inv_v,
-                xi_y: v_rel.dot(&frame.lateral) * inv_v,
-                xi_sp: w_abs.dot(&frame.normal) * inv_v,
-            };
+            let (frame, rho, xi) = motion.patch(side, g.delta, g.y, g.z);
             out[k] = Patch {
                 active,
                 side,
@@ -1031,7 +988,7 @@ impl Lu4 {
 
 /// Per-wheel output channels, in the order `reactions` writes them (sixteen per wheel, left wheel
 /// first, then the two net excursions).
-const WHEEL_OUTPUTS: [(&str, Quantity); 16] = [
+pub(crate) const WHEEL_OUTPUTS: [(&str, Quantity); 16] = [
     ("lateral_force", Quantity::Force),
     ("vertical_force", Quantity::Force),
     ("normal_tread", Quantity::Force),
