@@ -10,7 +10,6 @@ use crate::output::RunDir;
 use crate::output::{Column, TimeHistory};
 use crate::output::{Figure, Panel};
 use dycurv_multibody::units::{Quantity, UnitSystem};
-use dycurv_rail::wheel_rail_contact::{wheel_modes, ContactGuard, Side};
 use serde::Serialize;
 use std::ops::Range;
 
@@ -441,18 +440,15 @@ pub fn write_outputs_as(
             else {
                 continue;
             };
-            let Some(guard) = ContactGuard::from_tag(owner.tag) else {
+            let kind = run.parts.contact_kinds[k];
+            let Some(side) = kind.guard_side(owner.tag) else {
                 continue;
             };
-            let side = guard.side();
             let wheel = side.name();
             let wheel_mode = |modes: &[u32]| -> String {
                 modes
                     .get(owner.component)
-                    .map(|&m| {
-                        let (l, r) = wheel_modes(m);
-                        if side == Side::Left { l } else { r }.label().to_string()
-                    })
+                    .map(|&m| kind.wheel_label(m, side).to_string())
                     .unwrap_or_default()
             };
             events.push(ContactEvent {

@@ -2,6 +2,7 @@
 //! penetration of wheel into rail (Hertz), so a wheel can unload, lift off, fly and land.
 
 pub mod element;
+pub mod file;
 pub mod geometry;
 pub mod hertz;
 pub mod modes;

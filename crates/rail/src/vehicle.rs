@@ -26,6 +26,7 @@
 
 use crate::contact_geometry::{compute_cached, ContactTables, GeometrySpec};
 use crate::creep::{CreepModel, LoadScaling};
+use crate::elastic_contact::file::NormalContactDef;
 use crate::wheel_rail_contact::{ConicalGeometry, WheelsetGeometry};
 use dycurv_multibody::elements::RelativeRate;
 use dycurv_multibody::units::UnitSystem;
@@ -184,6 +185,10 @@ pub struct ContactDef {
     /// Rigid (the report's, default) or compliant flange contact.
     #[serde(default)]
     pub flange_contact: FlangeContactDef,
+    /// Rigid (the report's, default) or elastic normal contact
+    /// ([`crate::elastic_contact::file`]).
+    #[serde(default, skip_serializing_if = "NormalContactDef::is_rigid")]
+    pub normal: NormalContactDef,
 }
 
 /// How the flange meets its rail.
@@ -447,6 +452,43 @@ pub fn check_secondary_yaw(def: &VehicleDef, path: &FsPath) -> Result<(), Vehicl
     Ok(())
 }
 
+/// The kind of a wheelset's contact element.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactKind {
+    /// [`crate::wheel_rail_contact::WheelRailContact`]: modes by
+    /// [`crate::wheel_rail_contact::wheel_modes`], tags by
+    /// [`crate::wheel_rail_contact::ContactGuard`].
+    Rigid,
+    /// [`crate::elastic_contact::ElasticWheelRail`]: modes by
+    /// [`crate::elastic_contact::wheel_label`], tags by [`crate::elastic_contact::PatchGuard`].
+    Elastic,
+}
+
+impl ContactKind {
+    /// What wheel `side` touches in element mode `mode` (`1pt`, `2pt`, `flange`, and for an
+    /// elastic contact `lifted`).
+    pub fn wheel_label(self, mode: u32, side: crate::wheel_rail_contact::Side) -> &'static str {
+        match self {
+            ContactKind::Rigid => {
+                let (l, r) = crate::wheel_rail_contact::wheel_modes(mode);
+                if side == crate::wheel_rail_contact::Side::Left { l } else { r }.label()
+            }
+            ContactKind::Elastic => crate::elastic_contact::wheel_label(mode, side),
+        }
+    }
+
+    /// The wheel whose guard fired, from the event's tag; `None` for a tag this kind never
+    /// gives.
+    pub fn guard_side(self, tag: u32) -> Option<crate::wheel_rail_contact::Side> {
+        match self {
+            ContactKind::Rigid => {
+                crate::wheel_rail_contact::ContactGuard::from_tag(tag).map(|g| g.side())
+            }
+            ContactKind::Elastic => crate::elastic_contact::PatchGuard::from_tag(tag).map(|g| g.side),
+        }
+    }
+}
+
 /// The typed handles of a built vehicle's parts: which bodies are its wheelsets, bogie frames
 /// and carbody, and which constraint elements its contacts, found by their roles in the file
 /// (never by parsing names).
@@ -473,6 +515,8 @@ pub struct VehicleParts {
     /// The same elements as components of the model's hybrid numbering
     /// ([`Model::constraint_component`]), by which event records name their owners.
     pub contact_components: Vec<usize>,
+    /// The kind of each wheelset's contact, which tells how its modes and event tags read.
+    pub contact_kinds: Vec<ContactKind>,
     /// Index into `trucks` of each wheelset's frame; `None` for a wheelset without one.
     pub truck_of_wheelset: Vec<Option<usize>>,
     /// Nominal rolling radius (m) of the leading wheelset.

@@ -39,6 +39,7 @@
 use crate::creep::{
     contact_work, ContactFrame, CreepForces, CreepModel, Creepages, LoadedPatch, NominalPatch,
 };
+use crate::elastic_contact::{ConicalGap, ElasticGeometry};
 use crate::track::Track;
 use dycurv_hybrid::{Direction, EvalError, LimitCode, Transition, ValidityLimit};
 use dycurv_multibody::{
@@ -128,6 +129,14 @@ pub trait WheelsetGeometry: Send + Sync {
     /// Nominal (centred) rolling radius (m): the left tread radius at zero excursion.
     fn nominal_radius(&self) -> Result<f64, GeometryLookupError> {
         self.tread(Side::Left, 0.0).map(|p| p.r)
+    }
+    /// The same wheelset's undeformed gap geometry for an elastic contact
+    /// ([`crate::elastic_contact`]), where this geometry can give it (from the profiles it was
+    /// computed from); an error saying why not otherwise.
+    fn elastic(&self) -> Result<Arc<dyn ElasticGeometry>, String> {
+        Err("this contact geometry carries no gap geometry for an elastic contact (give the \
+             profiles through a geometry spec, or a conical geometry)"
+            .into())
     }
 }
 
@@ -1462,6 +1471,18 @@ impl WheelsetGeometry for ConicalGeometry {
     }
     fn flange_clearance(&self, _side: Side) -> Option<f64> {
         self.flange.map(|f| f.0)
+    }
+    /// The conical gap of the same cones, its range 50 mm and 50 mrad; no curvatures (knife-edge
+    /// rails), so its Hertz law must be a fixed one.
+    fn elastic(&self) -> Result<Arc<dyn ElasticGeometry>, String> {
+        Ok(Arc::new(ConicalGap {
+            r0: self.r0,
+            a: self.a,
+            lambda: self.lambda,
+            flange: self.flange,
+            rail_crown_radius: None,
+            limits: (0.05, 0.05),
+        }))
     }
     fn roll(&self, flange_only: Option<Side>, e: f64) -> Result<(f64, f64), GeometryLookupError> {
         match (flange_only, self.flange) {

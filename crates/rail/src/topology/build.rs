@@ -5,7 +5,7 @@
 use super::contact::{ContactFactory, ContactParams, CONTACT_KIND};
 use super::expand::VehicleModel;
 use super::file::Role;
-use crate::vehicle::{BuildOptions, VehicleParts};
+use crate::vehicle::{BuildOptions, ContactKind, VehicleParts};
 use crate::wheel_rail_contact::{nadal_limit, steepest_contact_angle, Side, WheelsetGeometry};
 use dycurv_multibody::elements::ElementDef;
 use dycurv_multibody::model_def::{ElementHandle, ElementSpec, PluginElement};
@@ -145,6 +145,17 @@ pub fn build(
         contact_components: contacts
             .iter()
             .map(|&i| built.model.constraint_component(i))
+            .collect(),
+        contact_kinds: vm
+            .wheelsets
+            .iter()
+            .map(|w| {
+                if vm.wheelset_types[&w.kind].elastic.is_some() {
+                    ContactKind::Elastic
+                } else {
+                    ContactKind::Rigid
+                }
+            })
             .collect(),
         contacts,
         truck_of_wheelset: vm

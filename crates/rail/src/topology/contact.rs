@@ -4,6 +4,8 @@
 
 use super::conv::{Conv, FieldError};
 use crate::creep::{CreepCoefficients, CreepLaw, CreepModel, NominalPatch};
+use crate::elastic_contact::file::{elastic_type, ElasticType, NormalContactDef};
+use crate::elastic_contact::{ElasticParams, ElasticWheelRail};
 use crate::track::Track;
 use crate::vehicle::{CoefficientsDef, FlangeContactDef, GeometrySource, WheelsetDef};
 use crate::wheel_rail_contact::{WheelRailContact, WheelRailParams, WheelsetGeometry};
@@ -40,6 +42,8 @@ pub struct WheelsetType {
     pub mu_flange: f64,
     /// Hertz constant `K` of a compliant flange (N/m^1.5); `None` for the rigid flange.
     pub flange_hertz: Option<f64>,
+    /// The elastic normal contact; `None` for the rigid contact.
+    pub elastic: Option<ElasticType>,
 }
 
 /// Creep coefficients of `d` in SI (`f22` is a moment times a length).
@@ -109,7 +113,21 @@ pub fn wheelset_type(
             Some(n / d.powf(1.5))
         }
     };
+    let elastic = match &cd.normal {
+        NormalContactDef::Rigid => None,
+        NormalContactDef::Elastic(d) => {
+            if cd.flange_contact != FlangeContactDef::Rigid {
+                return Err(FieldError::new(
+                    f("contact.flange_contact"),
+                    "an elastic normal contact has its own flange law (every patch is \
+                     elastic); leave `flange_contact` out",
+                ));
+            }
+            Some(elastic_type(c, &f("contact.normal.Elastic"), d)?)
+        }
+    };
     Ok(WheelsetType {
+        elastic,
         mass: c.pos(&f("weight"), w.weight, Quantity::Force)? / gravity,
         inertia: [
             c.pos(&f("roll_inertia"), w.roll_inertia, Quantity::Inertia)?,
@@ -189,6 +207,7 @@ pub struct ContactParams {
 /// parameters (geometry, patches, rails), which a RON value cannot carry.
 pub struct ContactFactory {
     params: BTreeMap<String, WheelRailParams>,
+    elastic: BTreeMap<String, ElasticParams>,
 }
 
 impl ContactFactory {
@@ -207,14 +226,19 @@ impl ContactFactory {
         gauge: Option<Arc<Track>>,
     ) -> Result<Self, String> {
         let mut params = BTreeMap::new();
+        let mut elastic = BTreeMap::new();
         for (name, t) in types {
             let geometry = geometries
                 .get(name)
                 .ok_or_else(|| format!("no contact geometry prepared for wheelset type {name:?}"))?
                 .clone();
-            params.insert(
-                name.clone(),
-                WheelRailParams {
+            let gap = match &t.elastic {
+                Some(_) => Some(geometry.elastic().map_err(|e| {
+                    format!("wheelset type {name:?}: elastic contact: {e}")
+                })?),
+                None => None,
+            };
+            let base = WheelRailParams {
                     geometry,
                     creep: t.creep_law,
                     tread_patch: t.tread,
@@ -227,10 +251,27 @@ impl ContactFactory {
                     load_scale,
                     flange_hertz: t.flange_hertz,
                     gauge: gauge.clone(),
-                },
-            );
+            };
+            match (&t.elastic, gap) {
+                (Some(e), Some(geometry)) => {
+                    elastic.insert(
+                        name.clone(),
+                        ElasticParams {
+                            base,
+                            geometry,
+                            hertz: e.hertz,
+                            stiffness_scale: e.stiffness_scale,
+                            damping: e.damping,
+                            rail_vertical: e.rail_vertical,
+                        },
+                    );
+                }
+                _ => {
+                    params.insert(name.clone(), base);
+                }
+            }
         }
-        Ok(ContactFactory { params })
+        Ok(ContactFactory { params, elastic })
     }
 
     /// A registry holding this factory under [`CONTACT_KIND`].
@@ -263,6 +304,13 @@ impl ElementFactory for ContactFactory {
                 item: name.to_string(),
                 body: p.body.clone(),
             })?;
+        if let Some(ep) = self.elastic.get(&p.kind) {
+            return Ok(BuiltElement::Constraint(Box::new(ElasticWheelRail::new(
+                name.to_string(),
+                body,
+                ep.clone(),
+            ))));
+        }
         let wr = self
             .params
             .get(&p.kind)

@@ -756,7 +756,12 @@ pub fn expand(
             inertia: t.inertia,
             station: w.station,
             height: r0,
-            dofs: vec![Dir::Y, Dir::Yaw],
+            // an elastic contact leaves height and roll free; the rigid one prescribes them
+            dofs: if t.elastic.is_some() {
+                vec![Dir::Y, Dir::Z, Dir::Roll, Dir::Yaw]
+            } else {
+                vec![Dir::Y, Dir::Yaw]
+            },
             spin: true,
             couplings: vec![],
         });

@@ -8,6 +8,7 @@
 //! secondary springs, the interaxle linkages and the centre plate), so that the built model
 //! and its results are the same as before the topology format existed.
 
+use crate::elastic_contact::file::{def_in_si, NormalContactDef};
 use super::contact::{geometry_si, wheelset_type};
 use super::conv::{Conv, FieldError};
 use super::file::{BodyEntry, ElementEntry, Role, TopologyDef, WheelsetEntry};
@@ -110,6 +111,14 @@ fn wheelset_si(c: &Conv, w: &WheelsetDef) -> Result<WheelsetDef, FieldError> {
                         Quantity::Length,
                     )?,
                 },
+            },
+            normal: match &cd.normal {
+                NormalContactDef::Rigid => NormalContactDef::Rigid,
+                NormalContactDef::Elastic(d) => NormalContactDef::Elastic(def_in_si(
+                    c,
+                    "wheelset.contact.normal.Elastic",
+                    d,
+                )?),
             },
         },
     })
