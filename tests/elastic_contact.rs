@@ -21,7 +21,8 @@ const R0: f64 = 0.46;
 const A: f64 = 0.75;
 const MASS: f64 = 1500.0;
 const ROLL_INERTIA: f64 = 700.0;
-const G: f64 = 9.81;
+/// The models' gravity (the builder's default, standard gravity).
+const G: f64 = 9.80665;
 const STEEL: Material = Material {
     youngs_modulus: 2.1e11,
     poisson_ratio: 0.3,
@@ -68,7 +69,9 @@ impl ForceElement for RollMomentRamp {
 
 /// A wheelset free in height and roll (and laterally and in yaw when `lateral`) on rails
 /// crowned to the centred rolling radius, so that the tread patch of a cylindrical wheel
-/// (`lambda = 0`) is Hertz's circle of radius `R0`.
+/// (`lambda = 0`) is Hertz's circle of radius `R0`. The contact is frictionless (linear creep
+/// with zero coefficients), as the closed forms assume: at standstill any creep law acts as a
+/// stiff lateral damper at the patches.
 fn wheelset(lambda: f64, lateral: bool, hertz: HertzLaw, extra: Option<RollMomentRamp>) -> Model {
     let mut b = ModelBuilder::new(Arc::new(StraightPath), SpeedProfile::Constant(0.0), 0.0);
     let dofs = if lateral {
@@ -86,7 +89,7 @@ fn wheelset(lambda: f64, lateral: bool, hertz: HertzLaw, extra: Option<RollMomen
         spin: false,
         couplings: vec![],
     });
-    let coeff = CreepCoefficients::new(7e6, 0.0, 0.0, 7e6).unwrap();
+    let coeff = CreepCoefficients::new(0.0, 0.0, 0.0, 0.0).unwrap();
     let patch = NominalPatch::new(coeff, None, 7500.0, LoadScaling::ReportA24).unwrap();
     let base = WheelRailParams {
         geometry: Arc::new(ConicalGeometry {
@@ -95,7 +98,7 @@ fn wheelset(lambda: f64, lateral: bool, hertz: HertzLaw, extra: Option<RollMomen
             lambda,
             flange: None,
         }),
-        creep: CreepModel::Heuristic,
+        creep: CreepModel::LinearKalker,
         tread_patch: patch,
         flange_patch: patch,
         mu_tread: 0.3,
@@ -178,20 +181,22 @@ fn resting_wheelset_is_hertz() {
     let (mut sys, x) = rest(0.0);
     let m = sys.model();
     let z = x[m.q_index(0, Dir::Z).unwrap()];
-    let (it, ip) = (
+    let (it, ip, ir) = (
         output(m, "left.normal_tread"),
         output(m, "left.penetration_tread"),
+        output(m, "right.normal_tread"),
     );
     let o = outputs_at(&mut sys, &x);
     let n = MASS * G / 2.0;
     // Johnson eq. 4.23: d = (9 N^2 / (16 E*^2 R))^{1/3}
     let es = STEEL.contact_modulus();
     let d = (9.0 * n * n / (16.0 * es * es * R0)).cbrt();
+    eprintln!("static: N {} vs {n} N, d {} vs {d} m, sink {}", o[it], o[ip], -z);
     assert!((o[it] / n - 1.0).abs() < 5e-3, "N {} vs {n}", o[it]);
     assert!((o[ip] / d - 1.0).abs() < 5e-3, "d {} vs {d}", o[ip]);
     assert!((-z / d - 1.0).abs() < 5e-3, "sink {} vs {d}", -z);
     assert!(
-        (o[output(m, "right.normal_tread")] / n - 1.0).abs() < 5e-3,
+        (o[ir] / n - 1.0).abs() < 5e-3,
         "right wheel"
     );
 }
@@ -212,11 +217,12 @@ fn bounce_and_roll_frequencies_are_the_contact_springs() {
     let mode_of = |state: &str| {
         lin.modes
             .iter()
-            .find(|m| m.frequency_hz > 1.0 && m.dominant[0].0.ends_with(state))
+            .find(|m| m.frequency_hz > 1.0 && m.dominant[0].0.starts_with(state))
             .unwrap_or_else(|| panic!("no mode of {state}: {:?}", lin.modes))
             .frequency_hz
     };
     let (fb, fr) = (mode_of("ws.z"), mode_of("ws.roll"));
+    eprintln!("bounce {fb} vs {f_bounce} Hz, roll {fr} vs {f_roll} Hz");
     assert!((fb / f_bounce - 1.0).abs() < 0.01, "bounce {fb} vs {f_bounce} Hz");
     assert!((fr / f_roll - 1.0).abs() < 0.01, "roll {fr} vs {f_roll} Hz");
 }
@@ -280,6 +286,11 @@ fn dropped_wheelset_lands_and_conserves_energy() {
             apex = apex.max(z);
         }
     }
+    eprintln!(
+        "drop: landing {} vs {t_fall} s, {} events, energy drift {worst:e}, rebound {apex} vs {h}",
+        times[0],
+        times.len()
+    );
     assert!(worst < 1e-5, "energy drift {worst}");
     assert!((apex / h - 1.0).abs() < 1e-3, "rebound {apex} vs {h}");
 }
@@ -346,5 +357,9 @@ fn a_roll_moment_lifts_the_wheel_which_lands_where_the_pivot_says() {
             x[iz] + A * x[iphi] - (x_rest[iz] + A * x_rest[iphi])
         })
         .fold(f64::MIN, f64::max);
+    eprintln!(
+        "lift: off {} vs {t_l} s, landing {} vs {t_land} s, height {top} vs {lift_max} m",
+        lifts[0], lands[0]
+    );
     assert!((top / lift_max - 1.0).abs() < 0.02, "lift {top} vs {lift_max}");
 }
