@@ -363,3 +363,140 @@ fn a_roll_moment_lifts_the_wheel_which_lands_where_the_pivot_says() {
     );
     assert!((top / lift_max - 1.0).abs() < 0.02, "lift {top} vs {lift_max}");
 }
+
+/// A lateral force on the wheelset growing at `rate` (N/s), dampers to ground that keep the
+/// motion quasi-static (lateral, vertical and roll: the undamped contact would ring at
+/// 150 Hz), and the yaw held at `psi0` by a stiff torsional spring-damper (the angle of
+/// attack).
+struct PushAtAngle {
+    body: usize,
+    rate: f64,
+    psi0: f64,
+}
+
+impl ForceElement for PushAtAngle {
+    fn name(&self) -> &str {
+        "push"
+    }
+    fn eval(&self, ctx: &EvalCtx<'_>, _mode: u32, loads: &mut [BodyLoads]) -> Result<(), EvalError> {
+        let b = &ctx.bodies[self.body];
+        loads[self.body].f[1] += self.rate * ctx.t - 2e5 * b.v[1];
+        loads[self.body].f[2] += -5e5 * b.v[2];
+        loads[self.body].f[3] += -3e5 * b.v[3];
+        loads[self.body].f[5] += -1e8 * (b.q[5] - self.psi0) - 1e5 * b.v[5];
+        Ok(())
+    }
+}
+
+/// Wheel climb: a wheelset rolling at 10 m/s with an angle of attack of 30 mrad, pushed
+/// against its left flange (a 65 degree cone) by a growing lateral force, climbs where the
+/// flanging wheel's L/V reaches Nadal's limit `(tan g - mu) / (1 + mu tan g)` (1.122 at
+/// mu = 0.3). The climb is taken to begin where the wheel has ridden 1 mm up its flange
+/// beyond the two-point position (ten times the flange patch's approach). Tolerance 3 %:
+/// Nadal assumes the flange's friction saturated and wholly lateral; at 30 mrad the
+/// flange's longitudinal creepage (the radius difference across the axle, about 0.1 %) takes
+/// a share of 0.05 % of the saturated force, the spin creepage none (the heuristic law here
+/// has no spin terms), and the patch frame turns with the wheelset's roll (a few mrad).
+#[test]
+fn a_pushed_wheel_climbs_at_nadal_limit() {
+    let (yfc, gamma, mu, v) = (0.008, 65f64.to_radians(), 0.3, 10.0);
+    let mut b = ModelBuilder::new(Arc::new(StraightPath), SpeedProfile::Constant(v), 0.0);
+    let ws = b.add_body(BodyDef {
+        name: "ws".into(),
+        mass: MASS,
+        inertia: [ROLL_INERTIA, 100.0, 700.0],
+        station: 0.0,
+        height: R0,
+        dofs: vec![Dir::Y, Dir::Z, Dir::Roll, Dir::Yaw],
+        spin: true,
+        couplings: vec![],
+    });
+    let coeff = CreepCoefficients::new(7e6, 0.0, 0.0, 7e6).unwrap();
+    let patch = NominalPatch::new(coeff, None, 7500.0, LoadScaling::ReportA24).unwrap();
+    let flange = Some((yfc, gamma, 0.0, 0.0));
+    let base = WheelRailParams {
+        geometry: Arc::new(ConicalGeometry {
+            r0: R0,
+            a: A,
+            lambda: 0.05,
+            flange,
+        }),
+        creep: CreepModel::Heuristic,
+        tread_patch: patch,
+        flange_patch: patch,
+        mu_tread: mu,
+        mu_flange: mu,
+        rail_stiffness: 1e8,
+        rail_damping: 1e5,
+        drive_torque: 0.0,
+        load_scale: 7500.0,
+        flange_hertz: None,
+        gauge: None,
+    };
+    let params = ElasticParams {
+        base,
+        geometry: Arc::new(ConicalGap {
+            r0: R0,
+            a: A,
+            lambda: 0.05,
+            flange,
+            rail_crown_radius: None,
+            limits: (0.05, 0.05),
+        }),
+        hertz: HertzLaw::Fixed {
+            load: 7500.0,
+            approach: 5e-5,
+        },
+        stiffness_scale: 1.0,
+        damping: 0.0,
+        rail_vertical: None,
+    };
+    b.add_force(Box::new(PushAtAngle {
+        body: ws,
+        rate: 5000.0,
+        psi0: 0.03,
+    }));
+    b.add_constraint(Box::new(ElasticWheelRail::new("ws.contact", ws, params)));
+    let m = b.build().unwrap();
+    let mut sys = MbsSystem::new(m, JacobianMode::Dense);
+    let n = sys.model().ode_len();
+    let mut x0 = vec![0.0; n];
+    x0[sys.model().spin_index(0).unwrap()] = v / R0;
+    x0[sys.model().q_index(0, Dir::Yaw).unwrap()] = 0.03;
+    sys.model_mut().init_modes(0.0, &x0).unwrap();
+    let o = Options {
+        t_end: 4.0,
+        rtol: 1e-8,
+        output_interval: Some(1e-3),
+        max_steps: 5_000_000,
+        ..Options::default()
+    };
+    let r = Solver::CvodeBdf.simulate_ode(&mut sys, 0.0, &x0, &o, None);
+    let (ie, ilv) = (
+        output(sys.model(), "left.net_excursion"),
+        output(sys.model(), "left.l_over_v"),
+    );
+    let mut climb = None;
+    for i in 0..r.trajectory.len() {
+        let x = r.trajectory.state(i).to_vec();
+        // the sample's modes: every overlapping patch in contact (no damping: no separating)
+        sys.model_mut().init_modes(r.trajectory.times()[i], &x).unwrap();
+        let out = outputs_at(&mut sys, &x);
+        if out[ie] - yfc > 1e-3 {
+            climb = Some((r.trajectory.times()[i], out[ilv]));
+            break;
+        }
+    }
+    let (t, lv) = climb.unwrap_or_else(|| panic!("no climb by {} s: {:?}", r.t_final, r.error));
+    let nadal = (gamma.tan() - mu) / (1.0 + mu * gamma.tan());
+    eprintln!("climb at {t} s: L/V {lv} vs Nadal {nadal}");
+    assert!((lv / nadal - 1.0).abs() < 0.03, "L/V {lv} vs {nadal}");
+    // the climb follows the tread's unloading (a located lift-off of the left tread)
+    let tread_off = r
+        .events
+        .iter()
+        .find(|e| e.guards.iter().any(|g| g.name.contains("left tread leaves")))
+        .map(|e| e.t)
+        .expect("the left tread unloads");
+    assert!(tread_off < t, "tread off at {tread_off} s, climb at {t} s");
+}
