@@ -31,6 +31,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 pub mod conicity;
+pub mod gap_table;
 pub mod interp;
 pub mod lookup;
 pub mod solver;
@@ -38,6 +39,7 @@ pub mod spec;
 pub mod table;
 
 pub use conicity::{conicity_function, AmplitudeLimit, ConicityFunction, ConicityPoint};
+pub use gap_table::GapTable;
 pub use lookup::{
     ContactFunctions, ContactTables, Interpolation, LookupError, PointFunction, PointGeometry,
     ScalarFunction, ValueSlope, WheelFunctions, WheelView,

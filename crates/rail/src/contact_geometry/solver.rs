@@ -77,13 +77,13 @@ pub struct ContactPoint {
 pub struct MountedSide {
     /// Which side.
     pub side: Side,
-    sigma: f64,
+    pub(crate) sigma: f64,
     wheel: Profile,
     /// Tape-circle radius (m).
     pub r_tape: f64,
     /// Tape-circle distance from the wheelset centre (m).
     pub a: f64,
-    rail: Profile,
+    pub(crate) rail: Profile,
     inclination: f64,
     /// Gauge point in the mounted rail's coordinates.
     pub y_gauge: f64,
@@ -212,7 +212,7 @@ impl MountedSide {
     /// Gap-function pieces at a continuous wheel coordinate: `(v, dv/dy_w, d²v/dy_w², rail y)`
     /// with `v = s sin φ − R cos φ − H(Y)`; `None` where the point has no rail below it.
     #[inline]
-    fn pieces(
+    pub(crate) fn pieces(
         &self,
         yw: f64,
         y: f64,
@@ -241,7 +241,7 @@ impl MountedSide {
 
     /// Scans the samples of `region` at (y, φ): fills `vals` (∞ where no rail) and returns the
     /// index of the smallest value and the first/last valid indices.
-    fn scan(
+    pub(crate) fn scan(
         &self,
         reg: (usize, usize),
         y: f64,
@@ -286,7 +286,7 @@ impl MountedSide {
 
     /// Refines a sampled minimum at index `i` (within `[first, last]`) to the continuous
     /// minimiser; returns `(y_w, v)`.
-    fn refine(&self, i: usize, first: usize, last: usize, y: f64, sp: f64, cp: f64) -> (f64, f64) {
+    pub(crate) fn refine(&self, i: usize, first: usize, last: usize, y: f64, sp: f64, cp: f64) -> (f64, f64) {
         let lo0 = self.samples[i.saturating_sub(1).max(first)];
         let hi0 = self.samples[(i + 1).min(last)];
         let mut hint = 0usize;
@@ -359,7 +359,7 @@ impl MountedSide {
     }
 
     /// Contact point data at the wheel coordinate `yw`.
-    fn point(&self, yw: f64, y: f64, phi: f64, zc: f64) -> Option<ContactPoint> {
+    pub(crate) fn point(&self, yw: f64, y: f64, phi: f64, zc: f64) -> Option<ContactPoint> {
         let (sp, cp) = phi.sin_cos();
         let mut hint = 0usize;
         let w = self.wheel.eval(yw)?;
@@ -383,7 +383,7 @@ impl MountedSide {
     }
 
     /// d v / d φ at the wheel coordinate `yw` (envelope-theorem derivative of M).
-    fn dv_dphi(&self, yw: f64, y: f64, sp: f64, cp: f64) -> f64 {
+    pub(crate) fn dv_dphi(&self, yw: f64, y: f64, sp: f64, cp: f64) -> f64 {
         let Some(w) = self.wheel.eval(yw) else {
             return 0.0;
         };
