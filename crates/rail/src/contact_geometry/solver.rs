@@ -286,7 +286,15 @@ impl MountedSide {
 
     /// Refines a sampled minimum at index `i` (within `[first, last]`) to the continuous
     /// minimiser; returns `(y_w, v)`.
-    pub(crate) fn refine(&self, i: usize, first: usize, last: usize, y: f64, sp: f64, cp: f64) -> (f64, f64) {
+    pub(crate) fn refine(
+        &self,
+        i: usize,
+        first: usize,
+        last: usize,
+        y: f64,
+        sp: f64,
+        cp: f64,
+    ) -> (f64, f64) {
         let lo0 = self.samples[i.saturating_sub(1).max(first)];
         let hi0 = self.samples[(i + 1).min(last)];
         let mut hint = 0usize;
