@@ -34,6 +34,16 @@
 //! gap sees a consistent slope). The contact point's position, angle, rolling radius and
 //! curvatures are interpolated bilinearly.
 //!
+//! Accuracy (the tests, against the direct minimisation at cell centres and random points,
+//! gaps within 1 mm of zero): below 0.05 um on the treads of S1002/UIC60 1:40 and of the AAR
+//! 1-in-20 on worn rail where the minimiser is one smooth branch over the cell; about 1 um on
+//! the flanges (the contact runs over the throat into the straight flange face, and on
+//! S1002/UIC60 is nearly conformal). Where the minimiser jumps between two basins inside a
+//! region (S1002/UIC60 has a tread-to-tread jump at 0.23 mm) the true gap has a kink, which
+//! the C1 interpolant rounds off within one cell (errors up to a few um); where it sits on the
+//! region's edge ([`GapNode::on_edge`], far from contact) errors reach a fraction of a
+//! millimetre on a gap of millimetres.
+//!
 //! # Cache
 //!
 //! [`GapTable::compute_cached`] keeps the table as JSON beside the rigid table's cache
