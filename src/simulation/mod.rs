@@ -417,6 +417,7 @@ pub fn prepare(
     sys.model_mut()
         .init_modes(0.0, &x0)
         .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
+    let x0 = settled_on_elastic_contacts(&mut sys, &parts, x0)?;
     let rtol = rtol.unwrap_or(scn.def.rtol);
     let options = Options {
         t_end: scn.def.duration,
@@ -789,6 +790,50 @@ pub fn start_state(
         .relax_own_states(0.0, &mut x0)
         .map_err(|e| CliError::Internal(format!("initial element states: {e}")))?;
     Ok(x0)
+}
+
+/// Where the static equilibrium's iteration starts each elastic wheelset: this far (m) into
+/// its rails (the static approach of a loaded wheel is some 50 to 150 um).
+const STATIC_APPROACH_GUESS: f64 = 2e-5;
+
+/// The start state of a vehicle with elastic contacts: the centred state settled into its
+/// static equilibrium (each wheel sunk into its rail by its static approach, the suspension
+/// deflected accordingly), so that a run starts at rest instead of dropping every wheelset by
+/// its approach; the modes are set there. A vehicle with rigid contacts only is returned as
+/// it is (its centred state is already on its contact constraints).
+pub fn settled_on_elastic_contacts(
+    sys: &mut MbsSystem,
+    parts: &vehicle::VehicleParts,
+    x0: Vec<f64>,
+) -> Result<Vec<f64>, CliError> {
+    if !parts
+        .contact_kinds
+        .contains(&dycurv_rail::vehicle::ContactKind::Elastic)
+    {
+        return Ok(x0);
+    }
+    // Newton's method starts with every elastic wheelset 20 um into its rails: at zero
+    // approach Hertz's law has no stiffness, and the equations would be singular there
+    let mut start = x0;
+    for (k, &w) in parts.wheelsets.iter().enumerate() {
+        if parts.contact_kinds[k] == dycurv_rail::vehicle::ContactKind::Elastic {
+            if let Some(i) = sys.model().q_index(w, dycurv_multibody::Dir::Z) {
+                start[i] = -STATIC_APPROACH_GUESS;
+            }
+        }
+    }
+    let eq = dycurv_multibody::equilibrium::solve(
+        sys,
+        0.0,
+        &start,
+        &dycurv_multibody::equilibrium::EquilibriumOptions::default(),
+        0.0,
+    )
+    .map_err(|e| CliError::Internal(format!("static equilibrium on the elastic contacts: {e}")))?;
+    sys.model_mut()
+        .init_modes(0.0, &eq.x)
+        .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
+    Ok(eq.x)
 }
 
 /// Build and run one vehicle on one scenario with one solver.

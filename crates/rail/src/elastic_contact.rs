@@ -3,6 +3,7 @@
 
 pub mod element;
 pub mod file;
+pub mod from_spec;
 pub mod geometry;
 pub mod hertz;
 pub mod modes;

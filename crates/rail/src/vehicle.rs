@@ -27,6 +27,7 @@
 use crate::contact_geometry::{compute_cached, ContactTables, GeometrySpec};
 use crate::creep::{CreepModel, LoadScaling};
 use crate::elastic_contact::file::NormalContactDef;
+use crate::elastic_contact::from_spec::SpecGeometry;
 use crate::wheel_rail_contact::{ConicalGeometry, WheelsetGeometry};
 use dycurv_multibody::elements::RelativeRate;
 use dycurv_multibody::units::UnitSystem;
@@ -583,9 +584,13 @@ pub fn prepare_geometry(
                     .unwrap_or_else(|| PathBuf::from(".cache"));
                 let (table, _) =
                     compute_cached(&spec, &cache_dir).map_err(|e| gerr(e.to_string()))?;
-                let g: Arc<dyn WheelsetGeometry> = Arc::new(
-                    ContactTables::from_geometry(&table).map_err(|e| gerr(e.to_string()))?,
-                );
+                let tables =
+                    ContactTables::from_geometry(&table).map_err(|e| gerr(e.to_string()))?;
+                let g: Arc<dyn WheelsetGeometry> = Arc::new(SpecGeometry::new(
+                    tables,
+                    spec.clone(),
+                    cache_dir.clone(),
+                ));
                 let profiles = vec![
                     spec.left.wheel_path,
                     spec.left.rail_path,
