@@ -417,7 +417,7 @@ pub fn prepare(
     sys.model_mut()
         .init_modes(0.0, &x0)
         .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
-    let x0 = settled_on_elastic_contacts(&mut sys, &parts, x0)?;
+    let x0 = settled_on_elastic_contacts(&mut sys, &parts, x0, vehicle_path, &scn)?;
     let rtol = rtol.unwrap_or(scn.def.rtol);
     let options = Options {
         t_end: scn.def.duration,
@@ -796,15 +796,20 @@ pub fn start_state(
 /// its rails (the static approach of a loaded wheel is some 50 to 150 um).
 const STATIC_APPROACH_GUESS: f64 = 2e-5;
 
-/// The start state of a vehicle with elastic contacts: the centred state settled into its
-/// static equilibrium (each wheel sunk into its rail by its static approach, the suspension
-/// deflected accordingly), so that a run starts at rest instead of dropping every wheelset by
-/// its approach; the modes are set there. A vehicle with rigid contacts only is returned as
-/// it is (its centred state is already on its contact constraints).
+/// The start state of a vehicle with elastic contacts: its static equilibrium at the start
+/// on the designed track (each wheel sunk into its rail by its static approach, the
+/// suspension deflected accordingly), so that a run starts at rest instead of dropping every
+/// wheelset by its approach; the modes are set there. The equilibrium is solved on the
+/// scenario's track without its irregularities (the moving frame of an irregular track has
+/// no steady state), as a rigid-contact run starts centred on the designed track; the
+/// elements' own states are then relaxed on the actual track (a rail at its rest under a
+/// gauge irregularity). A vehicle with rigid contacts only is returned as it is.
 pub fn settled_on_elastic_contacts(
     sys: &mut MbsSystem,
     parts: &vehicle::VehicleParts,
     x0: Vec<f64>,
+    vehicle_path: &Path,
+    scn: &Scenario,
 ) -> Result<Vec<f64>, CliError> {
     if !parts
         .contact_kinds
@@ -812,28 +817,42 @@ pub fn settled_on_elastic_contacts(
     {
         return Ok(x0);
     }
+    let mut designed = scn.clone();
+    designed.track.alignment = None;
+    designed.track.cross_level = None;
+    designed.track.gauge = None;
+    let built = build_vehicle(vehicle_path, &designed, true)?;
+    let mut clean = MbsSystem::new(built.model, JacobianMode::Dense);
     // Newton's method starts with every elastic wheelset 20 um into its rails: at zero
     // approach Hertz's law has no stiffness, and the equations would be singular there
     let mut start = x0;
     for (k, &w) in parts.wheelsets.iter().enumerate() {
         if parts.contact_kinds[k] == dycurv_rail::vehicle::ContactKind::Elastic {
-            if let Some(i) = sys.model().q_index(w, dycurv_multibody::Dir::Z) {
+            if let Some(i) = clean.model().q_index(w, dycurv_multibody::Dir::Z) {
                 start[i] = -STATIC_APPROACH_GUESS;
             }
         }
     }
+    clean
+        .model_mut()
+        .init_modes(0.0, &start)
+        .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
     let eq = dycurv_multibody::equilibrium::solve(
-        sys,
+        &mut clean,
         0.0,
         &start,
         &dycurv_multibody::equilibrium::EquilibriumOptions::default(),
         0.0,
     )
     .map_err(|e| CliError::Internal(format!("static equilibrium on the elastic contacts: {e}")))?;
+    let mut x = eq.x;
     sys.model_mut()
-        .init_modes(0.0, &eq.x)
+        .relax_own_states(0.0, &mut x)
+        .map_err(|e| CliError::Internal(format!("initial element states: {e}")))?;
+    sys.model_mut()
+        .init_modes(0.0, &x)
         .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
-    Ok(eq.x)
+    Ok(x)
 }
 
 /// Build and run one vehicle on one scenario with one solver.

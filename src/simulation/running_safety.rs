@@ -168,6 +168,81 @@ pub(crate) fn wheelset_maxima(
     mx
 }
 
+/// Wheel lift and flange climb of a wheelset over the run, and Weinstock's axle-sum L/V.
+#[derive(Debug, Clone, Serialize)]
+pub struct FlightAndClimb {
+    /// Total time with a wheel of the wheelset off its rail (s); 0 for a rigid contact, which
+    /// ends the run where a wheel lifts.
+    pub lifted_time_s: f64,
+    /// Largest height of a wheel above its rail (the smallest gap of its patches; the
+    /// summary's small-length unit); 0 for a rigid contact or where no wheel lifted.
+    pub lift_height: f64,
+    /// Distance travelled with a wheel on its flange only, its tread unloaded: the wheel-climb
+    /// distance (the summary's length unit).
+    pub flange_only_distance: f64,
+    /// Largest axle-sum L/V, `|L/V|` of the left wheel plus that of the right (Weinstock).
+    pub axle_sum_l_over_v: f64,
+    /// Time of that maximum (s).
+    pub t_axle_sum: f64,
+    /// Weinstock's limit for the wheel flanging at that time: its Nadal limit plus the tread
+    /// friction.
+    pub weinstock_limit: f64,
+}
+
+/// Code of a wheel on its flange only in the contact elements' `mode` channels.
+const FLANGE_ONLY: f64 = 2.0;
+/// Code of a lifted wheel (elastic contact).
+const LIFTED: f64 = 3.0;
+
+/// [`FlightAndClimb`] from the wheels' mode codes `mode` (left, right), their smallest gaps
+/// `gap` where the contact has them (SI), lateral and vertical forces `y`, `q`, at the times
+/// `t` of a run at `speed` (m/s), with Weinstock's limits per flanging wheel. Each sample
+/// holds until the next (left-point rule).
+pub(crate) fn flight_and_climb(
+    t: &[f64],
+    speed: f64,
+    mode: [&[f64]; 2],
+    gap: Option<[&[f64]; 2]>,
+    y: [&[f64]; 2],
+    q: [&[f64]; 2],
+    weinstock: [f64; 2],
+) -> FlightAndClimb {
+    let mut out = FlightAndClimb {
+        lifted_time_s: 0.0,
+        lift_height: 0.0,
+        flange_only_distance: 0.0,
+        axle_sum_l_over_v: 0.0,
+        t_axle_sum: 0.0,
+        weinstock_limit: 0.0,
+    };
+    for k in 0..t.len() {
+        let dt = if k + 1 < t.len() { t[k + 1] - t[k] } else { 0.0 };
+        let lifted = (0..2).any(|i| mode[i][k] == LIFTED);
+        if lifted {
+            out.lifted_time_s += dt;
+        }
+        if (0..2).any(|i| mode[i][k] == FLANGE_ONLY) {
+            out.flange_only_distance += dt * speed;
+        }
+        if let Some(g) = gap {
+            for i in 0..2 {
+                if mode[i][k] == LIFTED {
+                    out.lift_height = out.lift_height.max(g[i][k]);
+                }
+            }
+        }
+        let (lvl, lvr) = (l_over_v(y[0][k], q[0][k]), l_over_v(y[1][k], q[1][k]));
+        let sum = lvl.abs() + lvr.abs();
+        if sum > out.axle_sum_l_over_v {
+            out.axle_sum_l_over_v = sum;
+            out.t_axle_sum = t[k];
+            // the flanging wheel is the one with the larger (outward) L/V
+            out.weinstock_limit = if lvl >= lvr { weinstock[0] } else { weinstock[1] };
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -177,6 +252,27 @@ mod tests {
         // 100 kN axle load: 10 + 33.3 kN
         assert!((prudhomme_limit(100e3) - 43_333.333_333).abs() < 1e-3);
         assert_eq!(prudhomme_limit(0.0), 10e3);
+    }
+
+    #[test]
+    fn flight_climb_and_axle_sum_of_a_known_history() {
+        // 1 s at 1 ms, 10 m/s: the left wheel lifted from 0.2 to 0.3 s, 2 mm at most; the
+        // right wheel on its flange from 0.5 to 0.7 s; L/V 0.8 right and -0.3 left at 0.6 s
+        let t: Vec<f64> = (0..=1000).map(|i| i as f64 * 1e-3).collect();
+        let within = |x: f64, a: f64, b: f64| x >= a - 1e-9 && x < b - 1e-9;
+        let ml: Vec<f64> = t.iter().map(|&x| if within(x, 0.2, 0.3) { 3.0 } else { 0.0 }).collect();
+        let mr: Vec<f64> = t.iter().map(|&x| if within(x, 0.5, 0.7) { 2.0 } else { 0.0 }).collect();
+        let gl: Vec<f64> = t.iter().map(|&x| if within(x, 0.2, 0.3) { 2e-3 * (1.0 - (20.0 * (x - 0.25)).abs()) } else { -1e-4 }).collect();
+        let gr = vec![-1e-4; t.len()];
+        let yl: Vec<f64> = t.iter().map(|&x| if (x - 0.6).abs() < 1e-9 { -15e3 } else { 0.0 }).collect();
+        let yr: Vec<f64> = t.iter().map(|&x| if (x - 0.6).abs() < 1e-9 { 40e3 } else { 0.0 }).collect();
+        let q = vec![50e3; t.len()];
+        let f = flight_and_climb(&t, 10.0, [&ml, &mr], Some([&gl, &gr]), [&yl, &yr], [&q, &q], [1.4, 1.5]);
+        assert!((f.lifted_time_s - 0.1).abs() < 1e-9, "{}", f.lifted_time_s);
+        assert!((f.lift_height - 2e-3).abs() < 1e-9);
+        assert!((f.flange_only_distance - 2.0).abs() < 1e-6);
+        assert!((f.axle_sum_l_over_v - 1.1).abs() < 1e-12 && (f.t_axle_sum - 0.6).abs() < 1e-9);
+        assert_eq!(f.weinstock_limit, 1.5, "the right wheel flanges");
     }
 
     #[test]

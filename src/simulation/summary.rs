@@ -2,8 +2,10 @@
 //! `summary.json`, plots in the manner of the report's Figures 3.1 and 3.2.
 
 use super::lowpass::{self, LowPass};
-use super::running_safety::{sliding_mean_maxima, wheelset_maxima, SLIDING_MEAN_WINDOW_M};
-pub use super::running_safety::{SlidingMeanMaxima, WheelsetMaxima};
+use super::running_safety::{
+    flight_and_climb, sliding_mean_maxima, wheelset_maxima, SLIDING_MEAN_WINDOW_M,
+};
+pub use super::running_safety::{FlightAndClimb, SlidingMeanMaxima, WheelsetMaxima};
 use super::RunData;
 use crate::error::CliError;
 use crate::output::RunDir;
@@ -74,6 +76,8 @@ pub struct WheelsetSummary {
     pub maxima_lowpass: WheelsetMaxima,
     /// The filtered forces averaged over 2 m of track, against Prud'homme's limit.
     pub sliding_mean_2m: SlidingMeanMaxima,
+    /// Wheel lift (elastic contact), flange climb and Weinstock's axle-sum L/V.
+    pub flight_and_climb: FlightAndClimb,
 }
 
 /// A contact event.
@@ -408,6 +412,27 @@ pub fn write_outputs_as(
         let [yl, yr, ql, qr] = [ll, lr, vl, vr].map(|i| series(run, |x, _| x[i]));
         let nadal = run.parts.nadal_limit;
         let mx = wheelset_maxima(t, [&yl, &yr], [&ql, &qr], nadal);
+        let (ml, mr) = (c("left", "mode")?, c("right", "mode")?);
+        let [ml, mr] = [ml, mr].map(|i| series(run, |x, _| x[i]));
+        // the elastic contact's gap channels (none for a rigid contact)
+        let gaps = match (
+            c("left", "gap").ok(),
+            c("right", "gap").ok(),
+        ) {
+            (Some(a), Some(b)) => Some([a, b].map(|i| series(run, |x, _| x[i]))),
+            _ => None,
+        };
+        let mut fc = flight_and_climb(
+            t,
+            run.scenario.speed,
+            [&ml, &mr],
+            gaps.as_ref().map(|g| [&g[0][..], &g[1][..]]),
+            [&yl, &yr],
+            [&ql, &qr],
+            run.parts.weinstock_limit,
+        );
+        fc.lift_height = f(fc.lift_height, Quantity::SmallLength);
+        fc.flange_only_distance = f(fc.flange_only_distance, Quantity::Length);
         let [yl, yr, ql, qr] = [&yl, &yr, &ql, &qr].map(|v| lp.apply(v));
         let mx_lp = wheelset_maxima(lp.times(), [&yl, &yr], [&ql, &qr], nadal);
         let window_s = SLIDING_MEAN_WINDOW_M / run.scenario.speed;
@@ -419,6 +444,7 @@ pub fn write_outputs_as(
             maxima: maxima_in_units(mx),
             maxima_lowpass: maxima_in_units(mx_lp),
             sliding_mean_2m: sm,
+            flight_and_climb: fc,
             name: w.clone(),
             lateral_excursion_ss: f(yss, Quantity::SmallLength),
             angle_of_attack_ss: f(ass, Quantity::Angle),
@@ -898,6 +924,27 @@ pub fn print_summary(s: &Summary) {
         println!(
             "{:<8} {:>18.1} {:>18.1} {:>12.3} {:>10.3}",
             w.name, m.track_shift_force, m.prudhomme_limit, m.prudhomme_ratio, m.l_over_v
+        );
+    }
+    println!(
+        "\n{:<8} {:>11} {:>12} {:>20} {:>14} {:>16}   (lift: elastic contact only)",
+        "wheelset",
+        "lifted [s]",
+        format!("lift [{}]", l["lateral_excursion"].as_str().unwrap_or("")),
+        format!("flange only [{}]", l["distance"].as_str().unwrap_or("")),
+        "axle-sum L/V",
+        "Weinstock limit"
+    );
+    for w in &s.wheelsets {
+        let m = &w.flight_and_climb;
+        println!(
+            "{:<8} {:>11.4} {:>12.4} {:>20.2} {:>14.3} {:>16.3}",
+            w.name,
+            m.lifted_time_s,
+            m.lift_height,
+            m.flange_only_distance,
+            m.axle_sum_l_over_v,
+            m.weinstock_limit
         );
     }
     println!("\ncontact events:");

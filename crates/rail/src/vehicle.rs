@@ -533,6 +533,10 @@ pub struct VehicleParts {
     pub steepest_contact_angle: [f64; 2],
     /// Nadal's flange-climb limit of L/V at that angle with the flange friction, per wheel.
     pub nadal_limit: [f64; 2],
+    /// Weinstock's limit of the axle-sum L/V per flanging wheel: its Nadal limit plus the
+    /// tread friction coefficient of the other wheel (the other wheel's lateral creep force
+    /// saturated against the climb).
+    pub weinstock_limit: [f64; 2],
 }
 
 /// Read a vehicle file.

@@ -126,6 +126,7 @@ pub fn build(
     let gamma_max =
         Side::BOTH.map(|side| steepest_contact_angle(geometry.as_ref(), side).unwrap_or(0.0));
     let mu_flange = vm.wheelset_types[&lead.kind].mu_flange;
+    let mu_tread = vm.wheelset_types[&lead.kind].mu_tread;
     let parts = VehicleParts {
         carbody: vm
             .roles
@@ -172,6 +173,7 @@ pub fn build(
         gravity: vm.gravity,
         steepest_contact_angle: gamma_max,
         nadal_limit: gamma_max.map(|gm| nadal_limit(gm, mu_flange)),
+        weinstock_limit: gamma_max.map(|gm| nadal_limit(gm, mu_flange) + mu_tread),
     };
     Ok((built.model, parts))
 }
