@@ -6,8 +6,8 @@
 use dycurv_multibody::equilibrium::{solve, EquilibriumOptions};
 use dycurv_multibody::linear::linearise;
 use dycurv_multibody::{
-    BodyDef, BodyLoads, Dir, ElementSwitch, EvalCtx, ForceElement, JacobianMode, MbsSystem,
-    Model, ModelBuilder, SpeedProfile, StraightPath,
+    BodyDef, BodyLoads, Dir, ElementSwitch, EvalCtx, ForceElement, JacobianMode, MbsSystem, Model,
+    ModelBuilder, SpeedProfile, StraightPath,
 };
 use dycurv_rail::creep::{CreepCoefficients, CreepModel, LoadScaling, Material, NominalPatch};
 use dycurv_rail::elastic_contact::{
@@ -191,14 +191,14 @@ fn resting_wheelset_is_hertz() {
     // Johnson eq. 4.23: d = (9 N^2 / (16 E*^2 R))^{1/3}
     let es = STEEL.contact_modulus();
     let d = (9.0 * n * n / (16.0 * es * es * R0)).cbrt();
-    eprintln!("static: N {} vs {n} N, d {} vs {d} m, sink {}", o[it], o[ip], -z);
+    eprintln!(
+        "static: N {} vs {n} N, d {} vs {d} m, sink {}",
+        o[it], o[ip], -z
+    );
     assert!((o[it] / n - 1.0).abs() < 5e-3, "N {} vs {n}", o[it]);
     assert!((o[ip] / d - 1.0).abs() < 5e-3, "d {} vs {d}", o[ip]);
     assert!((-z / d - 1.0).abs() < 5e-3, "sink {} vs {d}", -z);
-    assert!(
-        (o[ir] / n - 1.0).abs() < 5e-3,
-        "right wheel"
-    );
+    assert!((o[ir] / n - 1.0).abs() < 5e-3, "right wheel");
 }
 
 /// Bounce and roll on the linearised contact springs: each patch's stiffness is
@@ -223,7 +223,10 @@ fn bounce_and_roll_frequencies_are_the_contact_springs() {
     };
     let (fb, fr) = (mode_of("ws.z"), mode_of("ws.roll"));
     eprintln!("bounce {fb} vs {f_bounce} Hz, roll {fr} vs {f_roll} Hz");
-    assert!((fb / f_bounce - 1.0).abs() < 0.01, "bounce {fb} vs {f_bounce} Hz");
+    assert!(
+        (fb / f_bounce - 1.0).abs() < 0.01,
+        "bounce {fb} vs {f_bounce} Hz"
+    );
     assert!((fr / f_roll - 1.0).abs() < 0.01, "roll {fr} vs {f_roll} Hz");
 }
 
@@ -261,7 +264,11 @@ fn dropped_wheelset_lands_and_conserves_energy() {
     // events: landing, lift-off, landing, ... one record each (both tread patches fire together)
     let times: Vec<f64> = r.events.iter().map(|e| e.t).collect();
     assert!(times.len() >= 5, "events {times:?}");
-    assert!((times[0] - t_fall).abs() < 1e-6, "landing {} vs {t_fall}", times[0]);
+    assert!(
+        (times[0] - t_fall).abs() < 1e-6,
+        "landing {} vs {t_fall}",
+        times[0]
+    );
     for e in &r.events {
         assert_eq!(e.guards.len(), 2, "both wheels together: {e:?}");
     }
@@ -333,17 +340,29 @@ fn a_roll_moment_lifts_the_wheel_which_lands_where_the_pivot_says() {
     let lifts: Vec<f64> = r
         .events
         .iter()
-        .filter(|e| e.guards.iter().any(|g| g.name.contains("left tread leaves")))
+        .filter(|e| {
+            e.guards
+                .iter()
+                .any(|g| g.name.contains("left tread leaves"))
+        })
         .map(|e| e.t)
         .collect();
     let lands: Vec<f64> = r
         .events
         .iter()
-        .filter(|e| e.guards.iter().any(|g| g.name.contains("left tread touches")))
+        .filter(|e| {
+            e.guards
+                .iter()
+                .any(|g| g.name.contains("left tread touches"))
+        })
         .map(|e| e.t)
         .collect();
     assert!(!lifts.is_empty() && !lands.is_empty(), "{:?}", r.events);
-    assert!((lifts[0] / t_l - 1.0).abs() < 0.01, "lift-off {} vs {t_l}", lifts[0]);
+    assert!(
+        (lifts[0] / t_l - 1.0).abs() < 0.01,
+        "lift-off {} vs {t_l}",
+        lifts[0]
+    );
     assert!(
         ((lands[0] - t_l) / (t_land - t_l) - 1.0).abs() < 0.01,
         "landing {} vs {t_land}",
@@ -361,7 +380,10 @@ fn a_roll_moment_lifts_the_wheel_which_lands_where_the_pivot_says() {
         "lift: off {} vs {t_l} s, landing {} vs {t_land} s, height {top} vs {lift_max} m",
         lifts[0], lands[0]
     );
-    assert!((top / lift_max - 1.0).abs() < 0.02, "lift {top} vs {lift_max}");
+    assert!(
+        (top / lift_max - 1.0).abs() < 0.02,
+        "lift {top} vs {lift_max}"
+    );
 }
 
 /// A lateral force on the wheelset growing at `rate` (N/s), dampers to ground that keep the
@@ -378,7 +400,12 @@ impl ForceElement for PushAtAngle {
     fn name(&self) -> &str {
         "push"
     }
-    fn eval(&self, ctx: &EvalCtx<'_>, _mode: u32, loads: &mut [BodyLoads]) -> Result<(), EvalError> {
+    fn eval(
+        &self,
+        ctx: &EvalCtx<'_>,
+        _mode: u32,
+        loads: &mut [BodyLoads],
+    ) -> Result<(), EvalError> {
         let b = &ctx.bodies[self.body];
         loads[self.body].f[1] += self.rate * ctx.t - 2e5 * b.v[1];
         loads[self.body].f[2] += -5e5 * b.v[2];
@@ -480,7 +507,9 @@ fn a_pushed_wheel_climbs_at_nadal_limit() {
     for i in 0..r.trajectory.len() {
         let x = r.trajectory.state(i).to_vec();
         // the sample's modes: every overlapping patch in contact (no damping: no separating)
-        sys.model_mut().init_modes(r.trajectory.times()[i], &x).unwrap();
+        sys.model_mut()
+            .init_modes(r.trajectory.times()[i], &x)
+            .unwrap();
         let out = outputs_at(&mut sys, &x);
         if out[ie] - yfc > 1e-3 {
             climb = Some((r.trajectory.times()[i], out[ilv]));
@@ -495,7 +524,11 @@ fn a_pushed_wheel_climbs_at_nadal_limit() {
     let tread_off = r
         .events
         .iter()
-        .find(|e| e.guards.iter().any(|g| g.name.contains("left tread leaves")))
+        .find(|e| {
+            e.guards
+                .iter()
+                .any(|g| g.name.contains("left tread leaves"))
+        })
         .map(|e| e.t)
         .expect("the left tread unloads");
     assert!(tread_off < t, "tread off at {tread_off} s, climb at {t} s");

@@ -216,7 +216,11 @@ pub(crate) fn flight_and_climb(
         weinstock_limit: 0.0,
     };
     for k in 0..t.len() {
-        let dt = if k + 1 < t.len() { t[k + 1] - t[k] } else { 0.0 };
+        let dt = if k + 1 < t.len() {
+            t[k + 1] - t[k]
+        } else {
+            0.0
+        };
         let lifted = (0..2).any(|i| mode[i][k] == LIFTED);
         if lifted {
             out.lifted_time_s += dt;
@@ -237,7 +241,11 @@ pub(crate) fn flight_and_climb(
             out.axle_sum_l_over_v = sum;
             out.t_axle_sum = t[k];
             // the flanging wheel is the one with the larger (outward) L/V
-            out.weinstock_limit = if lvl >= lvr { weinstock[0] } else { weinstock[1] };
+            out.weinstock_limit = if lvl >= lvr {
+                weinstock[0]
+            } else {
+                weinstock[1]
+            };
         }
     }
     out
@@ -260,14 +268,43 @@ mod tests {
         // right wheel on its flange from 0.5 to 0.7 s; L/V 0.8 right and -0.3 left at 0.6 s
         let t: Vec<f64> = (0..=1000).map(|i| i as f64 * 1e-3).collect();
         let within = |x: f64, a: f64, b: f64| x >= a - 1e-9 && x < b - 1e-9;
-        let ml: Vec<f64> = t.iter().map(|&x| if within(x, 0.2, 0.3) { 3.0 } else { 0.0 }).collect();
-        let mr: Vec<f64> = t.iter().map(|&x| if within(x, 0.5, 0.7) { 2.0 } else { 0.0 }).collect();
-        let gl: Vec<f64> = t.iter().map(|&x| if within(x, 0.2, 0.3) { 2e-3 * (1.0 - (20.0 * (x - 0.25)).abs()) } else { -1e-4 }).collect();
+        let ml: Vec<f64> = t
+            .iter()
+            .map(|&x| if within(x, 0.2, 0.3) { 3.0 } else { 0.0 })
+            .collect();
+        let mr: Vec<f64> = t
+            .iter()
+            .map(|&x| if within(x, 0.5, 0.7) { 2.0 } else { 0.0 })
+            .collect();
+        let gl: Vec<f64> = t
+            .iter()
+            .map(|&x| {
+                if within(x, 0.2, 0.3) {
+                    2e-3 * (1.0 - (20.0 * (x - 0.25)).abs())
+                } else {
+                    -1e-4
+                }
+            })
+            .collect();
         let gr = vec![-1e-4; t.len()];
-        let yl: Vec<f64> = t.iter().map(|&x| if (x - 0.6).abs() < 1e-9 { -15e3 } else { 0.0 }).collect();
-        let yr: Vec<f64> = t.iter().map(|&x| if (x - 0.6).abs() < 1e-9 { 40e3 } else { 0.0 }).collect();
+        let yl: Vec<f64> = t
+            .iter()
+            .map(|&x| if (x - 0.6).abs() < 1e-9 { -15e3 } else { 0.0 })
+            .collect();
+        let yr: Vec<f64> = t
+            .iter()
+            .map(|&x| if (x - 0.6).abs() < 1e-9 { 40e3 } else { 0.0 })
+            .collect();
         let q = vec![50e3; t.len()];
-        let f = flight_and_climb(&t, 10.0, [&ml, &mr], Some([&gl, &gr]), [&yl, &yr], [&q, &q], [1.4, 1.5]);
+        let f = flight_and_climb(
+            &t,
+            10.0,
+            [&ml, &mr],
+            Some([&gl, &gr]),
+            [&yl, &yr],
+            [&q, &q],
+            [1.4, 1.5],
+        );
         assert!((f.lifted_time_s - 0.1).abs() < 1e-9, "{}", f.lifted_time_s);
         assert!((f.lift_height - 2e-3).abs() < 1e-9);
         assert!((f.flange_only_distance - 2.0).abs() < 1e-6);

@@ -415,10 +415,7 @@ pub fn write_outputs_as(
         let (ml, mr) = (c("left", "mode")?, c("right", "mode")?);
         let [ml, mr] = [ml, mr].map(|i| series(run, |x, _| x[i]));
         // the elastic contact's gap channels (none for a rigid contact)
-        let gaps = match (
-            c("left", "gap").ok(),
-            c("right", "gap").ok(),
-        ) {
+        let gaps = match (c("left", "gap").ok(), c("right", "gap").ok()) {
             (Some(a), Some(b)) => Some([a, b].map(|i| series(run, |x, _| x[i]))),
             _ => None,
         };

@@ -8,7 +8,7 @@ pub mod geometry;
 pub mod hertz;
 pub mod modes;
 
-pub use geometry::{ConicalGap, ElasticGeometry, GapPoint};
 pub use element::{ElasticParams, ElasticWheelRail, RailVertical};
+pub use geometry::{ConicalGap, ElasticGeometry, GapPoint};
 pub use hertz::{hunt_crossley, HertzLaw, PatchStiffness, ShapeTable};
 pub use modes::{wheel_label, GuardKind, PatchGuard, PatchState};

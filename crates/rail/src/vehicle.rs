@@ -472,7 +472,12 @@ impl ContactKind {
         match self {
             ContactKind::Rigid => {
                 let (l, r) = crate::wheel_rail_contact::wheel_modes(mode);
-                if side == crate::wheel_rail_contact::Side::Left { l } else { r }.label()
+                if side == crate::wheel_rail_contact::Side::Left {
+                    l
+                } else {
+                    r
+                }
+                .label()
             }
             ContactKind::Elastic => crate::elastic_contact::wheel_label(mode, side),
         }
@@ -485,7 +490,9 @@ impl ContactKind {
             ContactKind::Rigid => {
                 crate::wheel_rail_contact::ContactGuard::from_tag(tag).map(|g| g.side())
             }
-            ContactKind::Elastic => crate::elastic_contact::PatchGuard::from_tag(tag).map(|g| g.side),
+            ContactKind::Elastic => {
+                crate::elastic_contact::PatchGuard::from_tag(tag).map(|g| g.side)
+            }
         }
     }
 }
@@ -590,11 +597,8 @@ pub fn prepare_geometry(
                     compute_cached(&spec, &cache_dir).map_err(|e| gerr(e.to_string()))?;
                 let tables =
                     ContactTables::from_geometry(&table).map_err(|e| gerr(e.to_string()))?;
-                let g: Arc<dyn WheelsetGeometry> = Arc::new(SpecGeometry::new(
-                    tables,
-                    spec.clone(),
-                    cache_dir.clone(),
-                ));
+                let g: Arc<dyn WheelsetGeometry> =
+                    Arc::new(SpecGeometry::new(tables, spec.clone(), cache_dir.clone()));
                 let profiles = vec![
                     spec.left.wheel_path,
                     spec.left.rail_path,

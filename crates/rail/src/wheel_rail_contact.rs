@@ -52,8 +52,8 @@ use std::sync::Arc;
 mod modes;
 mod motion;
 use modes::pack;
-pub(crate) use motion::WheelsetMotion;
 pub use modes::{wheel_modes, ContactGuard, WheelMode};
+pub(crate) use motion::WheelsetMotion;
 
 /// A wheel of the wheelset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -134,9 +134,11 @@ pub trait WheelsetGeometry: Send + Sync {
     /// ([`crate::elastic_contact`]), where this geometry can give it (from the profiles it was
     /// computed from); an error saying why not otherwise.
     fn elastic(&self) -> Result<Arc<dyn ElasticGeometry>, String> {
-        Err("this contact geometry carries no gap geometry for an elastic contact (give the \
+        Err(
+            "this contact geometry carries no gap geometry for an elastic contact (give the \
              profiles through a geometry spec, or a conical geometry)"
-            .into())
+                .into(),
+        )
     }
 }
 

@@ -170,10 +170,7 @@ impl ElasticWheelRail {
         match self.vertical_states() {
             0 => (0.0, 0.0),
             1 => (own[Self::VERTICAL + i], 0.0),
-            _ => (
-                own[Self::VERTICAL + 2 * i],
-                own[Self::VERTICAL + 2 * i + 1],
-            ),
+            _ => (own[Self::VERTICAL + 2 * i], own[Self::VERTICAL + 2 * i + 1]),
         }
     }
 
@@ -257,7 +254,11 @@ impl ElasticWheelRail {
                             sl.approach,
                             sl.approach_rate,
                         );
-                        let law = if region == 0 { &self.tread } else { &self.flange };
+                        let law = if region == 0 {
+                            &self.tread
+                        } else {
+                            &self.flange
+                        };
                         sl.creep = law.forces(&sl.xi, sl.normal);
                         sl.force = patch_frame_force(&sl.frame, sl.normal, &sl.creep);
                     }
@@ -528,7 +529,10 @@ impl ElasticWheelRail {
             o[base + 3] = sf.normal;
             o[base + 4] = if vert.abs() > 0.0 { lat / vert } else { 0.0 };
             o[base + 5] = wheel_code(mode, side) as f64;
-            let (wt, wf) = (contact_work(&st.creep, &st.xi), contact_work(&sf.creep, &sf.xi));
+            let (wt, wf) = (
+                contact_work(&st.creep, &st.xi),
+                contact_work(&sf.creep, &sf.xi),
+            );
             o[base + 6] = -wt;
             o[base + 7] = -wf;
             o[base + 8] = -(wt + wf);

@@ -112,7 +112,11 @@ pub fn elastic_type(
             poisson_ratio,
         } => {
             let m = Material {
-                youngs_modulus: c.pos(&f("hertz.youngs_modulus"), youngs_modulus, Quantity::Stress)?,
+                youngs_modulus: c.pos(
+                    &f("hertz.youngs_modulus"),
+                    youngs_modulus,
+                    Quantity::Stress,
+                )?,
                 poisson_ratio,
             };
             m.validate()
@@ -182,7 +186,11 @@ pub fn def_in_si(
                 youngs_modulus,
                 poisson_ratio,
             } => HertzDef::Curvatures {
-                youngs_modulus: c.v(&f("hertz.youngs_modulus"), youngs_modulus, Quantity::Stress)?,
+                youngs_modulus: c.v(
+                    &f("hertz.youngs_modulus"),
+                    youngs_modulus,
+                    Quantity::Stress,
+                )?,
                 poisson_ratio,
             },
             HertzDef::Fixed { load, approach } => HertzDef::Fixed {
@@ -195,7 +203,11 @@ pub fn def_in_si(
         rail_vertical: match d.rail_vertical {
             None => None,
             Some(r) => Some(RailVerticalDef {
-                stiffness: c.v(&f("rail_vertical.stiffness"), r.stiffness, Quantity::Stiffness)?,
+                stiffness: c.v(
+                    &f("rail_vertical.stiffness"),
+                    r.stiffness,
+                    Quantity::Stiffness,
+                )?,
                 damping: c.v(&f("rail_vertical.damping"), r.damping, Quantity::Damping)?,
                 mass: c.v(&f("rail_vertical.mass"), r.mass, Quantity::Mass)?,
             }),

@@ -44,10 +44,7 @@ pub fn slot(side: Side, region: usize) -> usize {
 
 /// The side and region of a slot.
 pub fn slot_side(slot: usize) -> (Side, usize) {
-    (
-        if slot < 2 { Side::Left } else { Side::Right },
-        slot % 2,
-    )
+    (if slot < 2 { Side::Left } else { Side::Right }, slot % 2)
 }
 
 /// The four patch states of an element mode.

@@ -233,24 +233,26 @@ impl ContactFactory {
                 .ok_or_else(|| format!("no contact geometry prepared for wheelset type {name:?}"))?
                 .clone();
             let gap = match &t.elastic {
-                Some(_) => Some(geometry.elastic().map_err(|e| {
-                    format!("wheelset type {name:?}: elastic contact: {e}")
-                })?),
+                Some(_) => Some(
+                    geometry
+                        .elastic()
+                        .map_err(|e| format!("wheelset type {name:?}: elastic contact: {e}"))?,
+                ),
                 None => None,
             };
             let base = WheelRailParams {
-                    geometry,
-                    creep: t.creep_law,
-                    tread_patch: t.tread,
-                    flange_patch: t.flange,
-                    mu_tread: t.mu_tread,
-                    mu_flange: t.mu_flange,
-                    rail_stiffness,
-                    rail_damping,
-                    drive_torque: t.drive_torque,
-                    load_scale,
-                    flange_hertz: t.flange_hertz,
-                    gauge: gauge.clone(),
+                geometry,
+                creep: t.creep_law,
+                tread_patch: t.tread,
+                flange_patch: t.flange,
+                mu_tread: t.mu_tread,
+                mu_flange: t.mu_flange,
+                rail_stiffness,
+                rail_damping,
+                drive_torque: t.drive_torque,
+                load_scale,
+                flange_hertz: t.flange_hertz,
+                gauge: gauge.clone(),
             };
             match (&t.elastic, gap) {
                 (Some(e), Some(geometry)) => {

@@ -8,10 +8,10 @@
 //! secondary springs, the interaxle linkages and the centre plate), so that the built model
 //! and its results are the same as before the topology format existed.
 
-use crate::elastic_contact::file::{def_in_si, NormalContactDef};
 use super::contact::{geometry_si, wheelset_type};
 use super::conv::{Conv, FieldError};
 use super::file::{BodyEntry, ElementEntry, Role, TopologyDef, WheelsetEntry};
+use crate::elastic_contact::file::{def_in_si, NormalContactDef};
 use crate::vehicle::{
     CoefficientsDef, ContactDef, FlangeContactDef, RailsDef, SecondaryYawDef, VehicleDef,
     WheelsetDef,
@@ -114,11 +114,9 @@ fn wheelset_si(c: &Conv, w: &WheelsetDef) -> Result<WheelsetDef, FieldError> {
             },
             normal: match &cd.normal {
                 NormalContactDef::Rigid => NormalContactDef::Rigid,
-                NormalContactDef::Elastic(d) => NormalContactDef::Elastic(def_in_si(
-                    c,
-                    "wheelset.contact.normal.Elastic",
-                    d,
-                )?),
+                NormalContactDef::Elastic(d) => {
+                    NormalContactDef::Elastic(def_in_si(c, "wheelset.contact.normal.Elastic", d)?)
+                }
             },
         },
     })
