@@ -33,6 +33,8 @@ use std::time::Instant;
 
 const MODEL: &str = "models/conventional-new-aar.ron";
 const SCENARIO: &str = "models/scenarios/curve-entry-10deg.ron";
+/// The same car with elastic wheel/rail contact.
+const ELASTIC: &str = "models/conventional-new-aar-elastic.ron";
 
 /// Time and ODE state of one sample.
 type Sample = (f64, Vec<f64>);
@@ -541,10 +543,55 @@ fn bench_runs(c: &mut Criterion) {
     g.finish();
 }
 
+/// The elastic contact against the rigid one on the same car: one right-hand side at each
+/// car's start state (tangent track, tread contact; the elastic car settled on its
+/// contacts), and the 9 s curve entry's solve with CVODE; the solver statistics of both are
+/// printed first.
+fn bench_elastic(c: &mut Criterion) {
+    for (name, model) in [("rigid", MODEL), ("elastic", ELASTIC)] {
+        let scn = scenario::load(Path::new(SCENARIO)).unwrap();
+        let mut run = prepare(Path::new(model), scn, SolverChoice::Cvode, None).unwrap();
+        let r = run.solve(None, None).unwrap();
+        assert!(r.error.is_none());
+        println!(
+            "curve entry, CVODE, {name} contact: {} states, {} steps, {} model evaluations, \
+             {} Jacobians, {} events",
+            run.initial_state().len(),
+            r.stats.steps,
+            run.model_evals(),
+            run.jacobian_evals(),
+            r.events.len()
+        );
+    }
+    let mut g = c.benchmark_group("elastic against rigid contact");
+    for (name, model) in [("rigid", MODEL), ("elastic", ELASTIC)] {
+        let scn = scenario::load(Path::new(SCENARIO)).unwrap();
+        let mut run = prepare(Path::new(model), scn.clone(), SolverChoice::Cvode, None).unwrap();
+        let x = run.initial_state().to_vec();
+        let mut dx = vec![0.0; x.len()];
+        let sys = run.system_mut();
+        g.bench_function(format!("rhs, {name} contact (start state)"), |b| {
+            b.iter(|| sys.rhs(0.0, black_box(&x), &mut dx).unwrap())
+        });
+        g.bench_function(format!("curve entry 9 s, CVODE, {name} contact: solve only"), |b| {
+            b.iter_batched(
+                || prepare(Path::new(model), scn.clone(), SolverChoice::Cvode, None).unwrap(),
+                |mut run| {
+                    let r = run.solve(None, None).unwrap();
+                    assert!(r.error.is_none());
+                    black_box(r.stats.steps)
+                },
+                BatchSize::PerIteration,
+            )
+        });
+    }
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     // no plots: the machine has no system fonts for criterion's plotting backend
     config = Criterion::default().without_plots();
-    targets = bench_model, bench_contact, bench_runs
+    targets = bench_model, bench_contact, bench_runs, bench_elastic
 }
 criterion_main!(benches);

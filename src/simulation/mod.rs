@@ -638,6 +638,11 @@ impl PreparedRun {
         &mut self.options
     }
 
+    /// The state the run starts from (ODE form).
+    pub fn initial_state(&self) -> &[f64] {
+        &self.x0
+    }
+
     /// The model in its solver wrapper (Jacobian mode, ...), to adjust before
     /// [`PreparedRun::solve`].
     pub fn system_mut(&mut self) -> &mut MbsSystem {
