@@ -4,5 +4,6 @@
 pub mod commands;
 pub mod error;
 pub mod limits;
+pub mod memory;
 pub mod output;
 pub mod simulation;

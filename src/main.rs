@@ -231,6 +231,7 @@ fn dispatch(command: &Command) -> Result<(), CliError> {
 fn main() -> ExitCode {
     // clap prints usage errors itself and exits with code 2 (bad input); --help and
     // --version exit with 0.
+    dycurv::memory::keep_freed_memory();
     let cli = Cli::parse();
     dycurv::limits::set_allow_large(cli.allow_large);
     match dispatch(&cli.command) {
