@@ -29,6 +29,9 @@ pub const POINTS_PER_CUTOFF_PERIOD: f64 = 20.0;
 /// The default cut-off frequency (Hz), that of the running-safety quantities of EN 14363.
 pub const DEFAULT_CUTOFF_HZ: f64 = 20.0;
 
+/// Histories [`LowPass::apply_many`] filters side by side.
+const LANES: usize = 4;
+
 /// A zero-phase low-pass filter for the histories of one run (one time grid).
 #[derive(Debug, Clone)]
 pub struct LowPass {
@@ -107,9 +110,46 @@ impl LowPass {
     /// `v` (recorded at the times this filter was made for) interpolated onto the grid and
     /// filtered forwards and backwards.
     pub fn apply(&self, v: &[f64]) -> Vec<f64> {
+        let mut x = self.resample(v);
+        self.pass(&mut x);
+        x.reverse();
+        self.pass(&mut x);
+        x.reverse();
+        x
+    }
+
+    /// [`LowPass::apply`] of each of `histories`, the same numbers bit for bit, four
+    /// histories filtered side by side: each pass is a chain of dependent multiply-adds, and
+    /// four independent chains run in the time of about one.
+    pub fn apply_many(&self, histories: &[&[f64]]) -> Vec<Vec<f64>> {
+        let mut out: Vec<Vec<f64>> = histories.iter().map(|v| self.resample(v)).collect();
+        for group in out.chunks_mut(LANES) {
+            if group.len() == LANES {
+                let [a, b, c, d] = group else { continue };
+                let mut lanes = [
+                    a.as_mut_slice(),
+                    b.as_mut_slice(),
+                    c.as_mut_slice(),
+                    d.as_mut_slice(),
+                ];
+                self.pass_lanes(&mut lanes, false);
+                self.pass_lanes(&mut lanes, true);
+            } else {
+                for x in group {
+                    self.pass(x);
+                    x.reverse();
+                    self.pass(x);
+                    x.reverse();
+                }
+            }
+        }
+        out
+    }
+
+    /// `v` interpolated linearly onto the grid.
+    fn resample(&self, v: &[f64]) -> Vec<f64> {
         let at = |k: usize| v.get(k).or(v.last()).copied().unwrap_or(0.0);
-        let mut x: Vec<f64> = self
-            .weights
+        self.weights
             .iter()
             .map(|&(k, frac)| {
                 if frac > 0.0 {
@@ -118,12 +158,49 @@ impl LowPass {
                     at(k)
                 }
             })
-            .collect();
-        self.pass(&mut x);
-        x.reverse();
-        self.pass(&mut x);
-        x.reverse();
-        x
+            .collect()
+    }
+
+    /// [`LowPass::pass`] of four histories of the grid's length at once, in place; backwards
+    /// (from the last value to the first) when `backwards`. The arithmetic of each history is
+    /// that of [`DirectForm2Transposed::run`], in its order.
+    fn pass_lanes(&self, x: &mut [&mut [f64]; LANES], backwards: bool) {
+        let n = self.grid.len();
+        if n == 0 || x.iter().any(|v| v.len() != n) {
+            for v in x.iter_mut() {
+                if backwards {
+                    v.reverse();
+                    self.pass(v);
+                    v.reverse();
+                } else {
+                    self.pass(v);
+                }
+            }
+            return;
+        }
+        let c = &self.coefficients;
+        let start = if backwards { n - 1 } else { 0 };
+        let mut s1 = [0.0; LANES];
+        let mut s2 = [0.0; LANES];
+        for j in 0..LANES {
+            let first = x[j][start];
+            s2[j] = (c.b2 - c.a2) * first;
+            s1[j] = (c.b1 - c.a1) * first + s2[j];
+        }
+        let mut step = |i: usize| {
+            for j in 0..LANES {
+                let input = x[j][i];
+                let out = s1[j] + c.b0 * input;
+                s1[j] = s2[j] + c.b1 * input - c.a1 * out;
+                s2[j] = c.b2 * input - c.a2 * out;
+                x[j][i] = out;
+            }
+        };
+        if backwards {
+            (0..n).rev().for_each(&mut step);
+        } else {
+            (0..n).for_each(&mut step);
+        }
     }
 
     /// A history `filtered` on this filter's grid (an output of [`LowPass::apply`]),
@@ -220,6 +297,29 @@ mod tests {
         y[n / 4..3 * n / 4]
             .iter()
             .fold(0.0_f64, |a, b| a.max(b.abs()))
+    }
+
+    #[test]
+    fn filtering_side_by_side_gives_the_same_bits() {
+        let mut t: Vec<f64> = uniform(5e-3, 400);
+        t.extend((0..=20).map(|i| 1.0 + i as f64 * 5e-4));
+        t.sort_by(f64::total_cmp);
+        let histories: Vec<Vec<f64>> = (0..7)
+            .map(|k| {
+                t.iter()
+                    .map(|x| (k as f64 + 1.0) * (7.0 * x + k as f64).sin() + 0.1 * k as f64)
+                    .collect()
+            })
+            .collect();
+        let lp = LowPass::new(&t, 20.0).unwrap();
+        let refs: Vec<&[f64]> = histories.iter().map(Vec::as_slice).collect();
+        let many = lp.apply_many(&refs);
+        assert_eq!(many.len(), histories.len());
+        for (m, v) in many.iter().zip(&histories) {
+            let one = lp.apply(v);
+            assert!(m.iter().zip(&one).all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+        assert!(lp.apply_many(&[]).is_empty());
     }
 
     #[test]

@@ -376,8 +376,11 @@ pub fn write_outputs_as(
 
     let f = |v: f64, q: Quantity| units.from_si(v, q);
     // the flanging force filtered once, for its peak and its plot
-    let lat_lp = lp.apply(&lat);
-    let filtered_peak = |v: &[f64]| steady_peak(t, v, &window, &lp, &lp.apply(v));
+    let [lat_lp, lv_lp, work_lo_lp, work_truck_lp, work_veh_lp]: [Vec<f64>; 5] = lp
+        .apply_many(&[&lat, &lv, &work_lo, &work_truck, &work_veh])
+        .try_into()
+        .map_err(|_| CliError::Internal("filtered histories missing".into()))?;
+    let filtered_peak = |v: &[f64], v_lp: &[f64]| steady_peak(t, v, &window, &lp, v_lp);
     let sp = |s: SteadyPeak, q: Quantity| SteadyPeak {
         steady_state: f(s.steady_state, q),
         peak: f(s.peak, q),
@@ -409,7 +412,10 @@ pub fn write_outputs_as(
         let [yl, yr, ql, qr] = [ll, lr, vl, vr].map(|i| series(run, |x, _| x[i]));
         let nadal = run.parts.nadal_limit;
         let mx = wheelset_maxima(t, [&yl, &yr], [&ql, &qr], nadal);
-        let [yl, yr, ql, qr] = [&yl, &yr, &ql, &qr].map(|v| lp.apply(v));
+        let [yl, yr, ql, qr]: [Vec<f64>; 4] = lp
+            .apply_many(&[&yl, &yr, &ql, &qr])
+            .try_into()
+            .map_err(|_| CliError::Internal("filtered wheel forces missing".into()))?;
         let mx_lp = wheelset_maxima(lp.times(), [&yl, &yr], [&ql, &qr], nadal);
         let window_s = SLIDING_MEAN_WINDOW_M / run.scenario.speed;
         let mut sm = sliding_mean_maxima(lp.times(), [&yl, &yr], [&ql, &qr], window_s);
@@ -486,12 +492,12 @@ pub fn write_outputs_as(
         overrides: super::overrides::labels(&run.scenario.overrides),
         flanging_wheel: FlangingWheel {
             lateral_force: sp(steady_peak(t, &lat, &window, &lp, &lat_lp), Quantity::Force),
-            l_over_v: filtered_peak(&lv),
+            l_over_v: filtered_peak(&lv, &lv_lp),
         },
         contact_work: WorkSummary {
-            leading_outer_wheel: sp(filtered_peak(&work_lo), Quantity::WorkPerDistance),
-            front_truck: sp(filtered_peak(&work_truck), Quantity::WorkPerDistance),
-            vehicle: sp(filtered_peak(&work_veh), Quantity::WorkPerDistance),
+            leading_outer_wheel: sp(filtered_peak(&work_lo, &work_lo_lp), Quantity::WorkPerDistance),
+            front_truck: sp(filtered_peak(&work_truck, &work_truck_lp), Quantity::WorkPerDistance),
+            vehicle: sp(filtered_peak(&work_veh, &work_veh_lp), Quantity::WorkPerDistance),
         },
         wheelsets,
         events,
