@@ -495,9 +495,18 @@ pub fn write_outputs_as(
             l_over_v: filtered_peak(&lv, &lv_lp),
         },
         contact_work: WorkSummary {
-            leading_outer_wheel: sp(filtered_peak(&work_lo, &work_lo_lp), Quantity::WorkPerDistance),
-            front_truck: sp(filtered_peak(&work_truck, &work_truck_lp), Quantity::WorkPerDistance),
-            vehicle: sp(filtered_peak(&work_veh, &work_veh_lp), Quantity::WorkPerDistance),
+            leading_outer_wheel: sp(
+                filtered_peak(&work_lo, &work_lo_lp),
+                Quantity::WorkPerDistance,
+            ),
+            front_truck: sp(
+                filtered_peak(&work_truck, &work_truck_lp),
+                Quantity::WorkPerDistance,
+            ),
+            vehicle: sp(
+                filtered_peak(&work_veh, &work_veh_lp),
+                Quantity::WorkPerDistance,
+            ),
         },
         wheelsets,
         events,
