@@ -125,7 +125,7 @@ fn ten_digits(a: f64) -> Option<(u64, i32)> {
             e += 1;
             continue;
         }
-        if m < 1e9 + 1.0 || m > 1e10 - 1.0 {
+        if !(1e9 + 1.0..=1e10 - 1.0).contains(&m) {
             return None;
         }
         let fl = m.floor();
