@@ -4,7 +4,7 @@
 //! freed memory at the top of a heap to the system once more than its trim threshold
 //! (128 KiB at first) is free, and serves large blocks by `mmap`, so every case faulted its
 //! megabytes in again: on the 1000-case sweep of docs/performance.md 4.3 ms of system time
-//! a case (12 % of its CPU time), against 0.7 ms with the memory kept.
+//! a case (12 % of its CPU time), against 0.6-1.4 ms with the memory kept.
 
 /// glibc's `mallopt` parameter of the trim threshold.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
