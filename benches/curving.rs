@@ -573,17 +573,20 @@ fn bench_elastic(c: &mut Criterion) {
         g.bench_function(format!("rhs, {name} contact (start state)"), |b| {
             b.iter(|| sys.rhs(0.0, black_box(&x), &mut dx).unwrap())
         });
-        g.bench_function(format!("curve entry 9 s, CVODE, {name} contact: solve only"), |b| {
-            b.iter_batched(
-                || prepare(Path::new(model), scn.clone(), SolverChoice::Cvode, None).unwrap(),
-                |mut run| {
-                    let r = run.solve(None, None).unwrap();
-                    assert!(r.error.is_none());
-                    black_box(r.stats.steps)
-                },
-                BatchSize::PerIteration,
-            )
-        });
+        g.bench_function(
+            format!("curve entry 9 s, CVODE, {name} contact: solve only"),
+            |b| {
+                b.iter_batched(
+                    || prepare(Path::new(model), scn.clone(), SolverChoice::Cvode, None).unwrap(),
+                    |mut run| {
+                        let r = run.solve(None, None).unwrap();
+                        assert!(r.error.is_none());
+                        black_box(r.stats.steps)
+                    },
+                    BatchSize::PerIteration,
+                )
+            },
+        );
     }
     g.finish();
 }

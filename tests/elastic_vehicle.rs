@@ -113,3 +113,81 @@ fn a_lifted_wheel_flies_and_lands_instead_of_ending_the_run() {
     );
     assert!(lifted > 0.0 && height > 0.0);
 }
+
+/// The wagon with conical wheels and an elastic contact: `normal` edited into its wheelset
+/// type after `mu_flange`.
+fn wagon_with(normal: &str, name: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string("models/two-axle-wagon.ron").expect("wagon");
+    let anchor = "mu_flange: 0.3,";
+    assert!(text.contains(anchor), "the wagon file has no `{anchor}`");
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}.ron"));
+    std::fs::write(
+        &path,
+        text.replacen(
+            anchor,
+            &format!("{anchor}\n                normal: {normal},"),
+            1,
+        ),
+    )
+    .expect("variant");
+    path
+}
+
+/// A vehicle file's elastic contact: a conical geometry (no curvatures) with a fixed Hertz law
+/// runs; with a law from curvatures it is refused before anything runs (exit 2, the type
+/// named), and a massless vertical rail without damping is refused naming the file's line
+/// and field.
+#[test]
+fn elastic_contact_from_a_file_and_its_bad_input() {
+    let scenario = "models/scenarios/curve-entry-3000m.ron";
+    let out_dir = |n: &str| std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(n);
+    let ok = wagon_with(
+        "Elastic((hertz: Fixed(load: 50000.0, approach: 1.0e-4)))",
+        "wagon-fixed",
+    );
+    let o = common::dycurv(&[
+        "run",
+        ok.to_str().unwrap(),
+        "--scenario",
+        scenario,
+        "--out",
+        out_dir("wagon-fixed-out").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::text(&o.stderr));
+    let bad = wagon_with(
+        "Elastic((hertz: Curvatures(youngs_modulus: 2.1e11, poisson_ratio: 0.3)))",
+        "wagon-curv",
+    );
+    let o = common::dycurv(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--scenario",
+        scenario,
+        "--out",
+        out_dir("wagon-curv-out").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", common::text(&o.stderr));
+    assert!(
+        common::text(&o.stderr).contains("needs the profile curvatures"),
+        "{}",
+        common::text(&o.stderr)
+    );
+    let bad = wagon_with(
+        "Elastic((hertz: Fixed(load: 50000.0, approach: 1.0e-4), rail_vertical: Some((stiffness: 1.0e8, damping: 0.0))))",
+        "wagon-rail",
+    );
+    let o = common::dycurv(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--scenario",
+        scenario,
+        "--out",
+        out_dir("wagon-rail-out").to_str().unwrap(),
+    ]);
+    let err = common::text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("rail_vertical") && err.contains("wagon-rail.ron:"),
+        "{err}"
+    );
+}

@@ -5,9 +5,10 @@
 use super::conv::{Conv, FieldError};
 use crate::creep::{CreepCoefficients, CreepLaw, CreepModel, NominalPatch};
 use crate::elastic_contact::file::{elastic_type, ElasticType, NormalContactDef};
-use crate::elastic_contact::{ElasticParams, ElasticWheelRail};
+use crate::elastic_contact::{ElasticParams, ElasticWheelRail, HertzLaw};
 use crate::track::Track;
 use crate::vehicle::{CoefficientsDef, FlangeContactDef, GeometrySource, WheelsetDef};
+use crate::wheel_rail_contact::Side;
 use crate::wheel_rail_contact::{WheelRailContact, WheelRailParams, WheelsetGeometry};
 use dycurv_multibody::model_def::{BuiltElement, ElementFactory, Registry};
 use dycurv_multibody::units::Quantity;
@@ -233,11 +234,28 @@ impl ContactFactory {
                 .ok_or_else(|| format!("no contact geometry prepared for wheelset type {name:?}"))?
                 .clone();
             let gap = match &t.elastic {
-                Some(_) => Some(
-                    geometry
+                Some(e) => {
+                    let g = geometry
                         .elastic()
-                        .map_err(|e| format!("wheelset type {name:?}: elastic contact: {e}"))?,
-                ),
+                        .map_err(|e| format!("wheelset type {name:?}: elastic contact: {e}"))?;
+                    // a law from curvatures needs a geometry that knows them: checked once
+                    // at the centred tread, not found at the first evaluation of a run
+                    if let HertzLaw::Curvatures(_) = e.hertz {
+                        let p = g.gap_point(Side::Left, 0, 0.0, 0.0).map_err(|e| {
+                            format!("wheelset type {name:?}: elastic contact: {}", e.0)
+                        })?;
+                        if p.curvatures.is_none() {
+                            return Err(format!(
+                                "wheelset type {name:?}: contact.normal: `hertz: Curvatures` \
+                                 needs the profile curvatures, which this contact geometry does \
+                                 not have (a conical geometry on knife-edge rails); give the \
+                                 profiles through a geometry spec, or use `hertz: Fixed(load, \
+                                 approach)`"
+                            ));
+                        }
+                    }
+                    Some(g)
+                }
                 None => None,
             };
             let base = WheelRailParams {
