@@ -178,6 +178,7 @@ fn format_sources() -> String {
     [
         "crates/rail/src/vehicle.rs",
         "crates/rail/src/creep.rs",
+        "crates/rail/src/elastic_contact/file.rs",
         "crates/rail/src/track.rs",
         "crates/rail/src/topology/file.rs",
         "crates/multibody/src/body.rs",

@@ -797,9 +797,34 @@ pub fn start_state(
     Ok(x0)
 }
 
-/// Where the static equilibrium's iteration starts each elastic wheelset: this far (m) into
-/// its rails (the static approach of a loaded wheel is some 50 to 150 um).
-const STATIC_APPROACH_GUESS: f64 = 2e-5;
+/// The static equilibrium of a vehicle with elastic contacts on the track of `sys` from
+/// `x0` ([`vehicle::centred_state`], which starts each elastic wheelset a little into its
+/// rails), with the modes set there; `x0` as it is for a vehicle with rigid contacts only
+/// (its centred state is on its contact constraints already).
+pub fn at_rest(
+    sys: &mut MbsSystem,
+    parts: &vehicle::VehicleParts,
+    x0: Vec<f64>,
+) -> Result<Vec<f64>, CliError> {
+    if !parts
+        .contact_kinds
+        .contains(&dycurv_rail::vehicle::ContactKind::Elastic)
+    {
+        return Ok(x0);
+    }
+    let eq = dycurv_multibody::equilibrium::solve(
+        sys,
+        0.0,
+        &x0,
+        &dycurv_multibody::equilibrium::EquilibriumOptions::default(),
+        0.0,
+    )
+    .map_err(|e| CliError::Internal(format!("static equilibrium on the elastic contacts: {e}")))?;
+    sys.model_mut()
+        .init_modes(0.0, &eq.x)
+        .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
+    Ok(eq.x)
+}
 
 /// The start state of a vehicle with elastic contacts: its static equilibrium at the start
 /// on the designed track (each wheel sunk into its rail by its static approach, the
@@ -828,29 +853,11 @@ pub fn settled_on_elastic_contacts(
     designed.track.gauge = None;
     let built = build_vehicle(vehicle_path, &designed, true)?;
     let mut clean = MbsSystem::new(built.model, JacobianMode::Dense);
-    // Newton's method starts with every elastic wheelset 20 um into its rails: at zero
-    // approach Hertz's law has no stiffness, and the equations would be singular there
-    let mut start = x0;
-    for (k, &w) in parts.wheelsets.iter().enumerate() {
-        if parts.contact_kinds[k] == dycurv_rail::vehicle::ContactKind::Elastic {
-            if let Some(i) = clean.model().q_index(w, dycurv_multibody::Dir::Z) {
-                start[i] = -STATIC_APPROACH_GUESS;
-            }
-        }
-    }
     clean
         .model_mut()
-        .init_modes(0.0, &start)
+        .init_modes(0.0, &x0)
         .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
-    let eq = dycurv_multibody::equilibrium::solve(
-        &mut clean,
-        0.0,
-        &start,
-        &dycurv_multibody::equilibrium::EquilibriumOptions::default(),
-        0.0,
-    )
-    .map_err(|e| CliError::Internal(format!("static equilibrium on the elastic contacts: {e}")))?;
-    let mut x = eq.x;
+    let mut x = at_rest(&mut clean, parts, x0)?;
     sys.model_mut()
         .relax_own_states(0.0, &mut x)
         .map_err(|e| CliError::Internal(format!("initial element states: {e}")))?;

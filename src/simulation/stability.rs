@@ -313,17 +313,25 @@ pub fn nonlinear_run(
         let iy = model
             .q_index(ws1, dycurv_multibody::Dir::Y)
             .ok_or_else(|| CliError::Internal("leading wheelset has no lateral freedom".into()))?;
-        let x0 = match x0 {
-            Some(x) => x,
+        let (model, x0) = match x0 {
+            Some(x) => (model, x),
             None => {
-                let mut x = vehicle::centred_state(&model, &parts, speed.speed(0.0));
+                // at rest on its contacts (a car on elastic contacts sunk into its rails),
+                // then every wheelset displaced laterally
+                let x = vehicle::centred_state(&model, &parts, speed.speed(0.0));
+                let mut sys = MbsSystem::new(model, JacobianMode::Dense);
+                sys.model_mut()
+                    .init_modes(0.0, &x)
+                    .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
+                let mut x = super::at_rest(&mut sys, &parts, x)?;
+                let model = sys.into_model();
                 let y0 = 0.5 * parts.flange_clearance.unwrap_or(0.01);
                 for &w in &parts.wheelsets {
                     if let Some(i) = model.q_index(w, dycurv_multibody::Dir::Y) {
                         x[i] = y0;
                     }
                 }
-                x
+                (model, x)
             }
         };
         let options = Options {
@@ -527,6 +535,16 @@ pub fn modes_at(
         overrides,
     )?;
     let x0 = vehicle::centred_state(&model, &parts, speed);
+    // a car on elastic contacts settles from its static equilibrium (else its wheelsets drop
+    // into their rails and ring, undamped, through the settling run)
+    let (model, x0) = {
+        let mut sys = MbsSystem::new(model, JacobianMode::Dense);
+        sys.model_mut()
+            .init_modes(0.0, &x0)
+            .map_err(|e| CliError::Internal(format!("initial modes at {speed} m/s: {e}")))?;
+        let x = super::at_rest(&mut sys, &parts, x0)?;
+        (sys.into_model(), x)
+    };
     let options = Options {
         t_end: SETTLE_TIME,
         rtol: 1e-6,

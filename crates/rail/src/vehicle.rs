@@ -776,13 +776,24 @@ pub fn build_model(
     })
 }
 
+/// How far (m) [`centred_state`] puts each wheelset with an elastic contact into its rails:
+/// a start for the static equilibrium's Newton iteration (at zero approach Hertz's law has no
+/// stiffness and the equations would be singular); the static approach of a loaded wheel is
+/// some 50 to 150 um.
+pub const STATIC_APPROACH_GUESS: f64 = 2e-5;
+
 /// Initial ODE state: everything centred, wheelsets spinning at the pure-rolling rate for the
-/// initial speed.
+/// initial speed; a wheelset with an elastic contact [`STATIC_APPROACH_GUESS`] into its rails.
 pub fn centred_state(model: &Model, parts: &VehicleParts, speed: f64) -> Vec<f64> {
     let mut x = vec![0.0; model.ode_len()];
     for (k, &w) in parts.wheelsets.iter().enumerate() {
         if let Some(i) = model.spin_index(w) {
             x[i] = speed / parts.wheel_radius[k];
+        }
+        if parts.contact_kinds[k] == ContactKind::Elastic {
+            if let Some(i) = model.q_index(w, dycurv_multibody::Dir::Z) {
+                x[i] = -STATIC_APPROACH_GUESS;
+            }
         }
     }
     x
