@@ -248,8 +248,9 @@ mod tests {
 
     #[test]
     fn hunt_crossley_is_odd_and_damped() {
-        assert_eq!(hunt_crossley(2.0, 0.0, 1e-4, 5.0), 2.0 * 1e-6);
-        assert_eq!(hunt_crossley(2.0, 0.0, -1e-4, 0.0), -2.0 * 1e-6);
+        // 2 (1e-4)^1.5 = 2e-6, the rate without effect when alpha = 0
+        assert!((hunt_crossley(2.0, 0.0, 1e-4, 5.0) - 2e-6).abs() < 1e-18);
+        assert!((hunt_crossley(2.0, 0.0, -1e-4, 0.0) + 2e-6).abs() < 1e-18);
         assert!(hunt_crossley(2.0, 0.5, 1e-4, 1.0) > hunt_crossley(2.0, 0.0, 1e-4, 1.0));
     }
 }
