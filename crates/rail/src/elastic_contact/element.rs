@@ -190,15 +190,9 @@ impl ElasticWheelRail {
         EvalError::Recoverable(format!("{}: contact geometry: {}", self.name, e.0))
     }
 
-    /// The four slots' geometry, approach and (for the patches in contact in `mode`, or for
-    /// every overlapping patch when `all_forces`) forces.
-    fn slots(
-        &self,
-        ctx: &EvalCtx<'_>,
-        mode: u32,
-        own: &[f64],
-        all_forces: bool,
-    ) -> Result<[Slot; SLOTS], EvalError> {
+    /// The four slots' geometry and approach, and the forces of the patches in contact in
+    /// `mode`.
+    fn slots(&self, ctx: &EvalCtx<'_>, mode: u32, own: &[f64]) -> Result<[Slot; SLOTS], EvalError> {
         let b = &ctx.bodies[self.body];
         let motion = WheelsetMotion::new(ctx, self.body, &self.name)?;
         let phi = b.q[3];
@@ -233,7 +227,7 @@ impl ElasticWheelRail {
                     ..SLOT_NONE
                 };
                 let loaded = states[k] == PatchState::Contact;
-                if loaded || (all_forces && sl.approach > 0.0) {
+                if loaded {
                     let st = self
                         .p
                         .hertz
@@ -369,7 +363,7 @@ impl ConstraintElement for ElasticWheelRail {
         switches: Option<&mut [f64]>,
         outputs: Option<&mut [f64]>,
     ) -> Result<(), EvalError> {
-        let slots = self.slots(ctx, mode, own, outputs.is_some())?;
+        let slots = self.slots(ctx, mode, own)?;
         let b = &ctx.bodies[self.body];
         let axle = Vector3::new(-b.q[5], 1.0, b.q[3]);
         let mut f = Vector3::zeros();
@@ -428,7 +422,9 @@ impl ConstraintElement for ElasticWheelRail {
     /// Every overlapping patch (gap at most zero) in contact, the others free; a patch whose
     /// damped law would pull is separating.
     fn initial_mode(&self, ctx: &EvalCtx<'_>, own: &[f64]) -> u32 {
-        let Ok(slots) = self.slots(ctx, 0, own, false) else {
+        // a geometry that cannot be evaluated here fails the first evaluation with its
+        // reason; the mode returned for it does not matter
+        let Ok(slots) = self.slots(ctx, 0, own) else {
             return 0;
         };
         let states = slots.map(|s| {
