@@ -67,6 +67,38 @@ impl ForceElement for RollMomentRamp {
     }
 }
 
+/// What the elastic contact shares with the rigid one, for conical wheels (`lambda`,
+/// `flange`) of the test wheelset: creep law `creep` with coefficients `f` (N) at 7.5 kN,
+/// friction 0.3, rails of 1e8 N/m and 1e5 N s/m laterally.
+fn shared_params(
+    lambda: f64,
+    flange: Option<(f64, f64, f64, f64)>,
+    creep: CreepModel,
+    f: f64,
+) -> WheelRailParams {
+    let coeff = CreepCoefficients::new(f, 0.0, 0.0, f).unwrap();
+    let patch = NominalPatch::new(coeff, None, 7500.0, LoadScaling::ReportA24).unwrap();
+    WheelRailParams {
+        geometry: Arc::new(ConicalGeometry {
+            r0: R0,
+            a: A,
+            lambda,
+            flange,
+        }),
+        creep,
+        tread_patch: patch,
+        flange_patch: patch,
+        mu_tread: 0.3,
+        mu_flange: 0.3,
+        rail_stiffness: 1e8,
+        rail_damping: 1e5,
+        drive_torque: 0.0,
+        load_scale: 7500.0,
+        flange_hertz: None,
+        gauge: None,
+    }
+}
+
 /// A wheelset free in height and roll (and laterally and in yaw when `lateral`) on rails
 /// crowned to the centred rolling radius, so that the tread patch of a cylindrical wheel
 /// (`lambda = 0`) is Hertz's circle of radius `R0`. The contact is frictionless (linear creep
@@ -89,27 +121,7 @@ fn wheelset(lambda: f64, lateral: bool, hertz: HertzLaw, extra: Option<RollMomen
         spin: false,
         couplings: vec![],
     });
-    let coeff = CreepCoefficients::new(0.0, 0.0, 0.0, 0.0).unwrap();
-    let patch = NominalPatch::new(coeff, None, 7500.0, LoadScaling::ReportA24).unwrap();
-    let base = WheelRailParams {
-        geometry: Arc::new(ConicalGeometry {
-            r0: R0,
-            a: A,
-            lambda,
-            flange: None,
-        }),
-        creep: CreepModel::LinearKalker,
-        tread_patch: patch,
-        flange_patch: patch,
-        mu_tread: 0.3,
-        mu_flange: 0.3,
-        rail_stiffness: 1e8,
-        rail_damping: 1e5,
-        drive_torque: 0.0,
-        load_scale: 7500.0,
-        flange_hertz: None,
-        gauge: None,
-    };
+    let base = shared_params(lambda, None, CreepModel::LinearKalker, 0.0);
     let params = ElasticParams {
         base,
         geometry: Arc::new(ConicalGap {
@@ -438,28 +450,9 @@ fn a_pushed_wheel_climbs_at_nadal_limit() {
         spin: true,
         couplings: vec![],
     });
-    let coeff = CreepCoefficients::new(7e6, 0.0, 0.0, 7e6).unwrap();
-    let patch = NominalPatch::new(coeff, None, 7500.0, LoadScaling::ReportA24).unwrap();
     let flange = Some((yfc, gamma, 0.0, 0.0));
-    let base = WheelRailParams {
-        geometry: Arc::new(ConicalGeometry {
-            r0: R0,
-            a: A,
-            lambda: 0.05,
-            flange,
-        }),
-        creep: CreepModel::Heuristic,
-        tread_patch: patch,
-        flange_patch: patch,
-        mu_tread: mu,
-        mu_flange: mu,
-        rail_stiffness: 1e8,
-        rail_damping: 1e5,
-        drive_torque: 0.0,
-        load_scale: 7500.0,
-        flange_hertz: None,
-        gauge: None,
-    };
+    let mut base = shared_params(0.05, flange, CreepModel::Heuristic, 7e6);
+    (base.mu_tread, base.mu_flange) = (mu, mu);
     let params = ElasticParams {
         base,
         geometry: Arc::new(ConicalGap {

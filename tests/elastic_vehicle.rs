@@ -139,53 +139,37 @@ fn wagon_with(normal: &str, name: &str) -> std::path::PathBuf {
 /// and field.
 #[test]
 fn elastic_contact_from_a_file_and_its_bad_input() {
-    let scenario = "models/scenarios/curve-entry-3000m.ron";
-    let out_dir = |n: &str| std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(n);
+    let run = |model: &std::path::Path, name: &str| {
+        let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-out"));
+        let o = common::dycurv(&[
+            "run",
+            model.to_str().unwrap(),
+            "--scenario",
+            "models/scenarios/curve-entry-3000m.ron",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        (o.status.code(), common::text(&o.stderr))
+    };
     let ok = wagon_with(
         "Elastic((hertz: Fixed(load: 50000.0, approach: 1.0e-4)))",
         "wagon-fixed",
     );
-    let o = common::dycurv(&[
-        "run",
-        ok.to_str().unwrap(),
-        "--scenario",
-        scenario,
-        "--out",
-        out_dir("wagon-fixed-out").to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", common::text(&o.stderr));
+    let (code, err) = run(&ok, "wagon-fixed");
+    assert_eq!(code, Some(0), "{err}");
     let bad = wagon_with(
         "Elastic((hertz: Curvatures(youngs_modulus: 2.1e11, poisson_ratio: 0.3)))",
         "wagon-curv",
     );
-    let o = common::dycurv(&[
-        "run",
-        bad.to_str().unwrap(),
-        "--scenario",
-        scenario,
-        "--out",
-        out_dir("wagon-curv-out").to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", common::text(&o.stderr));
-    assert!(
-        common::text(&o.stderr).contains("needs the profile curvatures"),
-        "{}",
-        common::text(&o.stderr)
-    );
+    let (code, err) = run(&bad, "wagon-curv");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("needs the profile curvatures"), "{err}");
     let bad = wagon_with(
         "Elastic((hertz: Fixed(load: 50000.0, approach: 1.0e-4), rail_vertical: Some((stiffness: 1.0e8, damping: 0.0))))",
         "wagon-rail",
     );
-    let o = common::dycurv(&[
-        "run",
-        bad.to_str().unwrap(),
-        "--scenario",
-        scenario,
-        "--out",
-        out_dir("wagon-rail-out").to_str().unwrap(),
-    ]);
-    let err = common::text(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (code, err) = run(&bad, "wagon-rail");
+    assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("rail_vertical") && err.contains("wagon-rail.ron:"),
         "{err}"

@@ -282,6 +282,39 @@ pub fn hertz_flange_force(k: f64, p: f64, delta: f64) -> f64 {
     k * d.signum() * d.abs().powf(1.5)
 }
 
+/// Rest positions of the left and right rails' lateral springs at the station of body `body`
+/// and their rates (m, m/s): zero on the designed gauge, `+/- g / 2` (left / right) under the
+/// gauge irregularity of `gauge` ([`WheelRailParams::gauge`]). Shared by the rigid and the
+/// elastic contact.
+pub(crate) fn rail_rest(
+    gauge: Option<&Track>,
+    ctx: &EvalCtx<'_>,
+    body: usize,
+) -> ([f64; 2], [f64; 2]) {
+    match gauge {
+        None => ([0.0; 2], [0.0; 2]),
+        Some(track) => {
+            let g = track.gauge_derivatives(ctx.bodies[body].frame.s);
+            let (y, v) = (0.5 * g[0], 0.5 * g[1] * ctx.speed);
+            ([y, -y], [v, -v])
+        }
+    }
+}
+
+/// The rigid contact's output channels (sixteen per wheel, left first, then the two net
+/// excursions), which the elastic contact writes too.
+pub(crate) fn contact_outputs() -> Vec<OutputChannel> {
+    let mut o = Vec::new();
+    for s in ["left", "right"] {
+        for (name, q) in WHEEL_OUTPUTS {
+            o.push(OutputChannel::new(format!("{s}.{name}"), q));
+        }
+    }
+    o.push(OutputChannel::new("left.net_excursion", Quantity::Length));
+    o.push(OutputChannel::new("right.net_excursion", Quantity::Length));
+    o
+}
+
 /// The wheel/rail contact element of one wheelset.
 pub struct WheelRailContact {
     name: String,
@@ -378,14 +411,7 @@ impl WheelRailContact {
     /// Rest positions of the left and right rails' springs at the wheelset's station and
     /// their rates (m, m/s): zero on the designed gauge.
     fn rail_rest(&self, ctx: &EvalCtx<'_>) -> ([f64; 2], [f64; 2]) {
-        match &self.p.gauge {
-            None => ([0.0; 2], [0.0; 2]),
-            Some(track) => {
-                let g = track.gauge_derivatives(ctx.bodies[self.body].frame.s);
-                let (y, v) = (0.5 * g[0], 0.5 * g[1] * ctx.speed);
-                ([y, -y], [v, -v])
-            }
-        }
+        rail_rest(self.p.gauge.as_deref(), ctx, self.body)
     }
 
     /// Each rail's spring-damper force `c_r (y - y_0)' + k_r (y - y_0)` (N) with the rate
@@ -1403,15 +1429,7 @@ impl ConstraintElement for WheelRailContact {
     }
 
     fn outputs(&self) -> Vec<OutputChannel> {
-        let mut o = Vec::new();
-        for s in ["left", "right"] {
-            for (name, q) in WHEEL_OUTPUTS {
-                o.push(OutputChannel::new(format!("{s}.{name}"), q));
-            }
-        }
-        o.push(OutputChannel::new("left.net_excursion", Quantity::Length));
-        o.push(OutputChannel::new("right.net_excursion", Quantity::Length));
-        o
+        contact_outputs()
     }
 }
 

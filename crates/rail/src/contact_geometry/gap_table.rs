@@ -572,27 +572,7 @@ impl GapTable {
         }
         let (rigid, _) = compute_cached(spec, cache_dir)?;
         let t = GapTable::compute(spec, &rigid)?;
-        std::fs::create_dir_all(cache_dir).map_err(|error| GeometryError::Io {
-            path: cache_dir.to_path_buf(),
-            error,
-        })?;
-        let json = serde_json::to_string(&t).map_err(|e| GeometryError::Solve {
-            path: path.clone(),
-            message: format!("cannot serialise the gap table: {e}"),
-        })?;
-        let tmp = path.with_extension(format!(
-            "json.{}-{:?}.tmp",
-            std::process::id(),
-            std::thread::current().id()
-        ));
-        std::fs::write(&tmp, json).map_err(|error| GeometryError::Io {
-            path: tmp.clone(),
-            error,
-        })?;
-        std::fs::rename(&tmp, &path).map_err(|error| GeometryError::Io {
-            path: path.clone(),
-            error,
-        })?;
+        super::table::write_cache(&t, &path, cache_dir, "gap table")?;
         Ok((t, CacheStatus::Computed))
     }
 

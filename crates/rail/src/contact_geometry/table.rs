@@ -675,16 +675,27 @@ pub fn compute_cached(
         }
     }
     let t = compute(spec)?;
+    write_cache(&t, &path, cache_dir, "table")?;
+    Ok((t, CacheStatus::Computed))
+}
+
+/// Write `value` as JSON to the cache file `path` in `cache_dir` (created if missing), under
+/// a name of its own first and renamed into place, so that runs in parallel (a batch, or
+/// processes sharing the cache) never read a half-written file; `what` names it in errors.
+pub(crate) fn write_cache<T: Serialize>(
+    value: &T,
+    path: &Path,
+    cache_dir: &Path,
+    what: &str,
+) -> Result<(), GeometryError> {
     std::fs::create_dir_all(cache_dir).map_err(|error| GeometryError::Io {
         path: cache_dir.to_path_buf(),
         error,
     })?;
-    let json = serde_json::to_string(&t).map_err(|e| GeometryError::Solve {
-        path: path.clone(),
-        message: format!("cannot serialise the table: {e}"),
+    let json = serde_json::to_string(value).map_err(|e| GeometryError::Solve {
+        path: path.to_path_buf(),
+        message: format!("cannot serialise the {what}: {e}"),
     })?;
-    // written under a name of its own and renamed into place, so that runs in parallel (a
-    // batch, or processes sharing the cache) never read a half-written table
     let tmp = path.with_extension(format!(
         "json.{}-{:?}.tmp",
         std::process::id(),
@@ -694,11 +705,10 @@ pub fn compute_cached(
         path: tmp.clone(),
         error,
     })?;
-    std::fs::rename(&tmp, &path).map_err(|error| GeometryError::Io {
-        path: path.clone(),
+    std::fs::rename(&tmp, path).map_err(|error| GeometryError::Io {
+        path: path.to_path_buf(),
         error,
-    })?;
-    Ok((t, CacheStatus::Computed))
+    })
 }
 
 /// Column names of the CSV file, in order.

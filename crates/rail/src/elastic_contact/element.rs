@@ -30,7 +30,8 @@ use super::modes::{
 };
 use crate::creep::{contact_work, ContactFrame, CreepForces, Creepages, LoadedPatch};
 use crate::wheel_rail_contact::{
-    patch_frame_force, GeometryLookupError, Side, WheelRailParams, WheelsetMotion, WHEEL_OUTPUTS,
+    contact_outputs, patch_frame_force, rail_rest, GeometryLookupError, Side, WheelRailParams,
+    WheelsetMotion, WHEEL_OUTPUTS,
 };
 use dycurv_hybrid::{Direction, EvalError, Transition};
 use dycurv_multibody::{
@@ -176,14 +177,7 @@ impl ElasticWheelRail {
 
     /// Rest positions of the rails' lateral springs and their rates (as the rigid contact's).
     fn rail_rest(&self, ctx: &EvalCtx<'_>) -> ([f64; 2], [f64; 2]) {
-        match &self.p.base.gauge {
-            None => ([0.0; 2], [0.0; 2]),
-            Some(track) => {
-                let g = track.gauge_derivatives(ctx.bodies[self.body].frame.s);
-                let (y, v) = (0.5 * g[0], 0.5 * g[1] * ctx.speed);
-                ([y, -y], [v, -v])
-            }
-        }
+        rail_rest(self.p.base.gauge.as_deref(), ctx, self.body)
     }
 
     fn lookup_err(&self, e: GeometryLookupError) -> EvalError {
@@ -484,14 +478,7 @@ impl ConstraintElement for ElasticWheelRail {
     }
 
     fn outputs(&self) -> Vec<OutputChannel> {
-        let mut o = Vec::new();
-        for s in ["left", "right"] {
-            for (name, q) in WHEEL_OUTPUTS {
-                o.push(OutputChannel::new(format!("{s}.{name}"), q));
-            }
-        }
-        o.push(OutputChannel::new("left.net_excursion", Quantity::Length));
-        o.push(OutputChannel::new("right.net_excursion", Quantity::Length));
+        let mut o = contact_outputs();
         for s in ["left", "right"] {
             for (name, q) in ELASTIC_OUTPUTS {
                 o.push(OutputChannel::new(format!("{s}.{name}"), q));
