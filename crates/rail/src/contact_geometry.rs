@@ -12,6 +12,8 @@
 //!   gives it against the amplitude of the motion, with `Δr / (2y)`.
 //! - [`ContactTables`] is the fast look-up for the vehicle model, built from a table or from
 //!   user-supplied tabulated functions ([`ContactFunctions`], RON).
+//! - [`RsgeoTable`] reads DYTSI's tabulated contact (`RSGEO.dat`: normal force, ellipse,
+//!   Kalker coefficients and penetration per shift) and interpolates it.
 //!
 //! The solver and its approximations are described in [`solver`]; the interpolation in
 //! [`interp`].
@@ -34,6 +36,7 @@ pub mod conicity;
 pub mod gap_table;
 pub mod interp;
 pub mod lookup;
+pub mod rsgeo;
 pub mod solver;
 pub mod spec;
 pub mod table;
@@ -44,6 +47,7 @@ pub use lookup::{
     ContactFunctions, ContactTables, Interpolation, LookupError, PointFunction, PointGeometry,
     ScalarFunction, ValueSlope, WheelFunctions, WheelView,
 };
+pub use rsgeo::{RsgeoError, RsgeoInterpolation, RsgeoLookupError, RsgeoRow, RsgeoTable};
 pub use solver::{ContactPoint, Side};
 pub use spec::{GeometrySpec, GeometrySpecFile, NominalRadius, Numerics, ShiftRange, WheelSpacing};
 pub use table::{
