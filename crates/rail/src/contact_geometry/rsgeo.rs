@@ -53,6 +53,8 @@ use super::interp::spline_slopes;
 pub mod error;
 mod parse;
 pub mod row;
+#[cfg(test)]
+mod tests;
 
 pub use error::{RsgeoError, RsgeoLookupError};
 pub use row::RsgeoRow;
