@@ -432,7 +432,7 @@ pub struct BuildOptions {
     /// solvers); the 1983 fixed-step scheme evaluates the piecewise law directly.
     pub locate_friction_kinks: bool,
     /// The track whose gauge irregularity moves the rails' rest positions under every
-    /// wheelset ([`WheelRailParams::gauge`]); `None` for the designed gauge.
+    /// wheelset ([`crate::wheel_rail_contact::WheelRailParams::gauge`]); `None` for the designed gauge.
     pub gauge: Option<Arc<crate::track::Track>>,
 }
 

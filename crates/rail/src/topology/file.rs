@@ -1,5 +1,5 @@
 //! The vehicle topology file: the value a `Topology(...)` RON file deserialises into, in the
-//! file's own units. [`super::expand`] turns it into the SI [`super::VehicleModel`].
+//! file's own units. [`super::expand()`] turns it into the SI [`super::VehicleModel`].
 
 use crate::vehicle::{RailsDef, WheelsetDef};
 use dycurv_multibody::elements::{
