@@ -105,6 +105,17 @@ fn shared_params(
 /// with zero coefficients), as the closed forms assume: at standstill any creep law acts as a
 /// stiff lateral damper at the patches.
 fn wheelset(lambda: f64, lateral: bool, hertz: HertzLaw, extra: Option<RollMomentRamp>) -> Model {
+    wheelset_on_rails(lambda, lateral, hertz, extra, None)
+}
+
+/// [`wheelset`] with the vertical rail flexibility `rail_vertical`.
+fn wheelset_on_rails(
+    lambda: f64,
+    lateral: bool,
+    hertz: HertzLaw,
+    extra: Option<RollMomentRamp>,
+    rail_vertical: Option<RailVertical>,
+) -> Model {
     let mut b = ModelBuilder::new(Arc::new(StraightPath), SpeedProfile::Constant(0.0), 0.0);
     let dofs = if lateral {
         vec![Dir::Y, Dir::Z, Dir::Roll, Dir::Yaw]
@@ -135,7 +146,7 @@ fn wheelset(lambda: f64, lateral: bool, hertz: HertzLaw, extra: Option<RollMomen
         hertz,
         stiffness_scale: 1.0,
         damping: 0.0,
-        rail_vertical: None::<RailVertical>,
+        rail_vertical,
     };
     if let Some(mut e) = extra {
         e.body = ws;
@@ -525,4 +536,92 @@ fn a_pushed_wheel_climbs_at_nadal_limit() {
         .map(|e| e.t)
         .expect("the left tread unloads");
     assert!(tread_off < t, "tread off at {tread_off} s, climb at {t} s");
+}
+
+/// The contact in series with a rail mass on its foundation: the wheelset sinks by Hertz's
+/// approach plus the foundation's deflection `N / k_f`, and its bounce and roll are the
+/// two-mass chains `M z'' = -2 k_c (z - r)`, `m_r r'' = k_c (z - r) - k_f r` (and the same in
+/// roll, with `I` and the lever `a`), `k_c = 3 N / (2 d)`; the frequencies of each chain are the
+/// roots of its 2x2 eigenproblem.
+#[test]
+fn a_rail_mass_on_its_foundation_is_in_series_with_the_contact() {
+    let rv = RailVertical {
+        stiffness: 2e8,
+        damping: 0.0,
+        mass: 150.0,
+    };
+    let m = wheelset_on_rails(0.0, false, HertzLaw::Curvatures(STEEL), None, Some(rv));
+    let mut sys = MbsSystem::new(m, JacobianMode::Dense);
+    let x0 = vec![0.0; sys.model().ode_len()];
+    sys.model_mut().init_modes(0.0, &x0).unwrap();
+    let mut start = x0.clone();
+    start[sys.model().q_index(0, Dir::Z).unwrap()] = -2e-5;
+    sys.model_mut().init_modes(0.0, &start).unwrap();
+    let eq = solve(&mut sys, 0.0, &start, &EquilibriumOptions::default(), 0.0).unwrap();
+    let n = MASS * G / 2.0;
+    let es = STEEL.contact_modulus();
+    let d = (9.0 * n * n / (16.0 * es * es * R0)).cbrt();
+    let z = eq.x[sys.model().q_index(0, Dir::Z).unwrap()];
+    let sink = d + n / rv.stiffness;
+    assert!((-z / sink - 1.0).abs() < 5e-3, "sink {} vs {sink}", -z);
+    let kc = 1.5 * n / d;
+    // eigenfrequencies (Hz) of [[a, -b], [-c, e]]
+    let chain = |a: f64, b: f64, c: f64, e: f64| {
+        let (tr, det) = (a + e, a * e - b * c);
+        let disc = (tr * tr / 4.0 - det).sqrt();
+        [tr / 2.0 - disc, tr / 2.0 + disc].map(|w2: f64| w2.sqrt() / (2.0 * std::f64::consts::PI))
+    };
+    let mr = rv.mass;
+    let bounce = chain(
+        2.0 * kc / MASS,
+        2.0 * kc / MASS,
+        kc / mr,
+        (kc + rv.stiffness) / mr,
+    );
+    let roll = chain(
+        2.0 * kc * A * A / ROLL_INERTIA,
+        2.0 * kc * A / ROLL_INERTIA,
+        kc * A / mr,
+        (kc + rv.stiffness) / mr,
+    );
+    let lin = linearise(&mut sys, 0.0, &eq.x).unwrap();
+    let freqs: Vec<f64> = lin
+        .modes
+        .iter()
+        .filter(|m| m.im > 0.0)
+        .map(|m| m.frequency_hz)
+        .collect();
+    eprintln!(
+        "rail mass: sink {} vs {sink} m; bounce {bounce:?}, roll {roll:?} Hz; model {freqs:?}",
+        -z
+    );
+    for f in bounce.into_iter().chain(roll) {
+        assert!(
+            freqs.iter().any(|g| (g / f - 1.0).abs() < 0.01),
+            "no mode at {f} Hz among {freqs:?}"
+        );
+    }
+}
+
+/// A massless rail on its foundation (a first-order state): the same static sink, Hertz's
+/// approach plus `N / k_f`.
+#[test]
+fn a_massless_rail_deflects_by_the_wheel_load_over_its_stiffness() {
+    let rv = RailVertical {
+        stiffness: 2e8,
+        damping: 1e5,
+        mass: 0.0,
+    };
+    let m = wheelset_on_rails(0.0, false, HertzLaw::Curvatures(STEEL), None, Some(rv));
+    let mut sys = MbsSystem::new(m, JacobianMode::Dense);
+    let mut start = vec![0.0; sys.model().ode_len()];
+    start[sys.model().q_index(0, Dir::Z).unwrap()] = -2e-5;
+    sys.model_mut().init_modes(0.0, &start).unwrap();
+    let eq = solve(&mut sys, 0.0, &start, &EquilibriumOptions::default(), 0.0).unwrap();
+    let n = MASS * G / 2.0;
+    let es = STEEL.contact_modulus();
+    let d = (9.0 * n * n / (16.0 * es * es * R0)).cbrt();
+    let z = eq.x[sys.model().q_index(0, Dir::Z).unwrap()];
+    let sink = d + n / rv.stiffness;
+    assert!((-z / sink - 1.0).abs() < 5e-3, "sink {} vs {sink}", -z);
 }

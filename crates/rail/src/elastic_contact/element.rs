@@ -220,8 +220,7 @@ impl ElasticWheelRail {
                     xi,
                     ..SLOT_NONE
                 };
-                let loaded = states[k] == PatchState::Contact;
-                if loaded {
+                if states[k] == PatchState::Contact {
                     let st = self
                         .p
                         .hertz
@@ -235,21 +234,15 @@ impl ElasticWheelRail {
                             ))
                         })?;
                     sl.stiffness = Some(st);
-                    if loaded {
-                        sl.normal = hunt_crossley(
-                            st.constant,
-                            self.p.damping,
-                            sl.approach,
-                            sl.approach_rate,
-                        );
-                        let law = if region == 0 {
-                            &self.tread
-                        } else {
-                            &self.flange
-                        };
-                        sl.creep = law.forces(&sl.xi, sl.normal);
-                        sl.force = patch_frame_force(&sl.frame, sl.normal, &sl.creep);
-                    }
+                    sl.normal =
+                        hunt_crossley(st.constant, self.p.damping, sl.approach, sl.approach_rate);
+                    let law = if region == 0 {
+                        &self.tread
+                    } else {
+                        &self.flange
+                    };
+                    sl.creep = law.forces(&sl.xi, sl.normal);
+                    sl.force = patch_frame_force(&sl.frame, sl.normal, &sl.creep);
                 }
                 out[k] = sl;
             }
