@@ -339,6 +339,17 @@ pub fn build_vehicle(
     {
         warn_once(w);
     }
+    build_loaded_vehicle(def, vehicle_path, scn, locate_friction_kinks)
+}
+
+/// [`build_vehicle`] for a vehicle file already read (`def`, from `vehicle_path`, the
+/// scenario's vehicle overrides applied).
+pub fn build_loaded_vehicle(
+    def: VehicleFile,
+    vehicle_path: &Path,
+    scn: &Scenario,
+    locate_friction_kinks: bool,
+) -> Result<BuiltVehicle, CliError> {
     let geometries = def.geometries(vehicle_path).map_err(input_err)?;
     let vm = def.expand(vehicle_path, &geometries).map_err(input_err)?;
     let track_err = |field: &str, message: String| CliError::Model {
@@ -417,7 +428,7 @@ pub fn prepare(
     sys.model_mut()
         .init_modes(0.0, &x0)
         .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
-    let x0 = settled_on_elastic_contacts(&mut sys, &parts, x0, vehicle_path, &scn)?;
+    let x0 = settled_on_elastic_contacts(&mut sys, &parts, x0, &def, vehicle_path, &scn)?;
     let rtol = rtol.unwrap_or(scn.def.rtol);
     let options = Options {
         t_end: scn.def.duration,
@@ -833,11 +844,13 @@ pub fn at_rest(
 /// scenario's track without its irregularities (the moving frame of an irregular track has
 /// no steady state), as a rigid-contact run starts centred on the designed track; the
 /// elements' own states are then relaxed on the actual track (a rail at its rest under a
-/// gauge irregularity). A vehicle with rigid contacts only is returned as it is.
+/// gauge irregularity). `def` is the vehicle file as read for the run (not read again). A
+/// vehicle with rigid contacts only is returned as it is.
 pub fn settled_on_elastic_contacts(
     sys: &mut MbsSystem,
     parts: &vehicle::VehicleParts,
     x0: Vec<f64>,
+    def: &VehicleFile,
     vehicle_path: &Path,
     scn: &Scenario,
 ) -> Result<Vec<f64>, CliError> {
@@ -851,7 +864,7 @@ pub fn settled_on_elastic_contacts(
     designed.track.alignment = None;
     designed.track.cross_level = None;
     designed.track.gauge = None;
-    let built = build_vehicle(vehicle_path, &designed, true)?;
+    let built = build_loaded_vehicle(def.clone(), vehicle_path, &designed, true)?;
     let mut clean = MbsSystem::new(built.model, JacobianMode::Dense);
     clean
         .model_mut()
