@@ -46,8 +46,9 @@
 //!
 //! # Cache
 //!
-//! [`GapTable::compute_cached`] keeps the table as JSON beside the rigid table's cache
-//! (`gap-table-cache-<hash>.json`), keyed by the SHA-256 of [`GAP_TABLE_VERSION`], the roll grid
+//! [`GapTable::compute_cached`] keeps the table as CBOR (binary: some three million numbers,
+//! 47 MB for the AAR pair) beside the rigid table's cache (`gap-table-cache-<hash>.cbor`),
+//! keyed by the SHA-256 of [`GAP_TABLE_VERSION`], the roll grid
 //! and the rigid input hash ([`super::table::input_hash`]: spec, profiles, algorithm version).
 
 use std::path::{Path, PathBuf};
@@ -412,7 +413,7 @@ pub fn gap_input_hash(spec: &GeometrySpec) -> String {
 /// Where the gap-table cache file for a spec lives in `dir`.
 pub fn gap_cache_path(spec: &GeometrySpec, dir: &Path) -> PathBuf {
     let hash = gap_input_hash(spec);
-    dir.join(format!("gap-table-cache-{}.json", &hash[..16]))
+    dir.join(format!("gap-table-cache-{}.cbor", &hash[..16]))
 }
 
 /// Bicubic Hermite basis on `[0, 1]`: values `(h00, h10, h01, h11)` and their derivatives.
@@ -563,8 +564,8 @@ impl GapTable {
     ) -> Result<(GapTable, CacheStatus), GeometryError> {
         let path = gap_cache_path(spec, cache_dir);
         let hash = gap_input_hash(spec);
-        if let Ok(text) = std::fs::read_to_string(&path) {
-            if let Ok(t) = serde_json::from_str::<GapTable>(&text) {
+        if let Ok(bytes) = std::fs::read(&path) {
+            if let Ok(t) = ciborium::from_reader::<GapTable, _>(bytes.as_slice()) {
                 if t.input_hash == hash && t.is_consistent() {
                     return Ok((t, CacheStatus::Hit));
                 }
@@ -572,7 +573,13 @@ impl GapTable {
         }
         let (rigid, _) = compute_cached(spec, cache_dir)?;
         let t = GapTable::compute(spec, &rigid)?;
-        super::table::write_cache(&t, &path, cache_dir, "gap table")?;
+        // CBOR, not JSON: the table holds some three million numbers (85 MB as JSON text)
+        let mut bytes = Vec::new();
+        ciborium::into_writer(&t, &mut bytes).map_err(|e| GeometryError::Solve {
+            path: path.clone(),
+            message: format!("cannot serialise the gap table: {e}"),
+        })?;
+        super::table::write_cache_bytes(&bytes, &path, cache_dir)?;
         Ok((t, CacheStatus::Computed))
     }
 

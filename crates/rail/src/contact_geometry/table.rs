@@ -688,20 +688,30 @@ pub(crate) fn write_cache<T: Serialize>(
     cache_dir: &Path,
     what: &str,
 ) -> Result<(), GeometryError> {
-    std::fs::create_dir_all(cache_dir).map_err(|error| GeometryError::Io {
-        path: cache_dir.to_path_buf(),
-        error,
-    })?;
     let json = serde_json::to_string(value).map_err(|e| GeometryError::Solve {
         path: path.to_path_buf(),
         message: format!("cannot serialise the {what}: {e}"),
     })?;
+    write_cache_bytes(json.as_bytes(), path, cache_dir)
+}
+
+/// [`write_cache`] for bytes already encoded.
+pub(crate) fn write_cache_bytes(
+    bytes: &[u8],
+    path: &Path,
+    cache_dir: &Path,
+) -> Result<(), GeometryError> {
+    std::fs::create_dir_all(cache_dir).map_err(|error| GeometryError::Io {
+        path: cache_dir.to_path_buf(),
+        error,
+    })?;
     let tmp = path.with_extension(format!(
-        "json.{}-{:?}.tmp",
+        "{}.{}-{:?}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("cache"),
         std::process::id(),
         std::thread::current().id()
     ));
-    std::fs::write(&tmp, json).map_err(|error| GeometryError::Io {
+    std::fs::write(&tmp, bytes).map_err(|error| GeometryError::Io {
         path: tmp.clone(),
         error,
     })?;
