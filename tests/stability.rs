@@ -180,7 +180,7 @@ fn stability_cli_writes_its_results() {
             .unwrap();
     let speeds = json["speeds"].as_array().unwrap();
     assert_eq!(speeds.len(), 3);
-    for s in speeds {
+    for (k, s) in speeds.iter().enumerate() {
         let modes = s["modes"].as_array().unwrap();
         assert!(!modes.is_empty() && modes.len() <= 10);
         // least damped first, each inside the stated frequency band
@@ -191,13 +191,50 @@ fn stability_cli_writes_its_results() {
             let f = m["frequency_hz"].as_f64().unwrap();
             assert!((0.1..=30.0).contains(&f), "{f}");
         }
+        // every mode is on a root-locus branch, one mode per branch and speed; a continued
+        // branch carries its MAC (at least the 0.5 threshold), none at the first speed
+        let mut ids: Vec<u64> = modes
+            .iter()
+            .map(|m| m["branch"].as_u64().unwrap())
+            .collect();
+        ids.sort_unstable();
+        ids.dedup();
+        assert_eq!(ids.len(), modes.len(), "{ids:?}");
+        for m in modes {
+            match m["mac_to_previous"].as_f64() {
+                Some(mac) => {
+                    assert!(k > 0);
+                    assert!((0.5..=1.0 + 1e-12).contains(&mac), "{mac}");
+                }
+                None => assert!(m["mac_to_previous"].is_null()),
+            }
+        }
     }
+    assert!(json["branch_rule"].as_str().unwrap().contains("MAC"));
+    // the first speed starts every branch; the branches of the later ones mostly continue
+    let continued = speeds[1..]
+        .iter()
+        .flat_map(|s| s["modes"].as_array().unwrap())
+        .filter(|m| m["mac_to_previous"].is_f64())
+        .count();
+    assert!(continued > 0);
+    // root_locus.csv: the same points, one row per shown mode with its branch
+    let csv = std::fs::read_to_string(out.join("root_locus.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(header.contains("branch"), "{header}");
+    let n_modes: usize = speeds
+        .iter()
+        .map(|s| s["modes"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(lines.count(), n_modes);
     for f in [
         "stability.csv",
         "damping.png",
         "damping.svg",
         "root_locus.png",
         "root_locus.svg",
+        "root_locus.csv",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }

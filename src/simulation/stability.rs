@@ -40,12 +40,13 @@ use super::{input_err, ode_tolerances};
 use crate::commands::{CentrePlateLinear, StabilityArgs};
 use crate::error::CliError;
 use crate::output::{Column, Figure, Panel, RunDir, TimeHistory};
-use dycurv_multibody::linear::{linearise, Mode};
+use dycurv_multibody::linear::{linearise, mac, Mode};
 use dycurv_multibody::units::{Quantity, UnitSystem};
 use dycurv_multibody::{JacobianMode, MbsSystem, SpeedProfile};
 use dycurv_rail::track::{Section, Track, TrackSpec};
 use dycurv_rail::vehicle::{self, BuildOptions};
 use dycurv_solvers::{Options, SimResult, Solver, Tolerance};
+use faer::c64;
 use serde_json::json;
 use std::path::Path;
 use std::sync::Arc;
@@ -63,6 +64,9 @@ const TRACK_LENGTH: f64 = 20_000.0;
 const START_STATION: f64 = 200.0;
 /// Number of least-damped oscillatory modes written per speed.
 const MODES_PER_SPEED: usize = 10;
+/// Smallest modal assurance criterion ([`mac`]) between the eigenvectors of two consecutive
+/// speeds that continues a root-locus branch (see [`follow_branches`]).
+pub const MAC_THRESHOLD: f64 = 0.5;
 
 /// The linear modes of a vehicle at one speed.
 #[derive(Debug, Clone)]
@@ -71,6 +75,9 @@ pub struct SpeedModes {
     pub speed: f64,
     /// All modes, least damped first.
     pub modes: Vec<Mode>,
+    /// Number of generalised coordinates: the first `nq` components of each mode's
+    /// [`Mode::vector`] are the position-like ones (compared by [`follow_branches`]).
+    pub nq: usize,
 }
 
 impl SpeedModes {
@@ -100,6 +107,73 @@ pub fn least_stable(modes: &[Mode]) -> Option<&Mode> {
         .iter()
         .filter(|m| m.im >= 0.0)
         .min_by(|a, b| a.damping_ratio.total_cmp(&b.damping_ratio))
+}
+
+/// One mode's place on the root locus: its branch and how it joined it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BranchLink {
+    /// Branch id (0, 1, ... in order of first appearance: by speed, then by the mode's index
+    /// in its speed's list).
+    pub branch: usize,
+    /// The MAC with the mode of the previous speed it continues; `None` when the branch
+    /// starts here.
+    pub mac: Option<f64>,
+}
+
+/// Follows modes from speed to speed by the similarity of their eigenvectors. `speeds[s][i]`
+/// is the eigenvector (or the part of it to compare, the same components at every speed) of
+/// mode `i` at the `s`-th speed, in order of speed; the result gives every mode its
+/// [`BranchLink`], in the same layout.
+///
+/// Rule: between two consecutive speeds the modal assurance criterion ([`mac`]) of every pair
+/// is computed, and pairs are matched one to one greedily, largest MAC first (ties: lower
+/// index of the earlier speed, then of the later), a pair only when its MAC is at least
+/// `threshold`. A matched mode continues the branch of its partner; an unmatched mode starts a
+/// new branch, and a mode left unmatched at the earlier speed ends its branch there. The
+/// frequencies do not enter: two modes whose frequencies cross keep their branches.
+pub fn follow_branches(speeds: &[Vec<&[c64]>], threshold: f64) -> Vec<Vec<BranchLink>> {
+    let mut out: Vec<Vec<BranchLink>> = Vec::with_capacity(speeds.len());
+    let mut next = 0;
+    for (s, vs) in speeds.iter().enumerate() {
+        let mut links: Vec<Option<BranchLink>> = vec![None; vs.len()];
+        if s > 0 {
+            let prev = &speeds[s - 1];
+            let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+            for (i, a) in prev.iter().enumerate() {
+                for (j, b) in vs.iter().enumerate() {
+                    let m = mac(a, b);
+                    if m >= threshold {
+                        pairs.push((m, i, j));
+                    }
+                }
+            }
+            pairs.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+            let mut used = vec![false; prev.len()];
+            for (m, i, j) in pairs {
+                if !used[i] && links[j].is_none() {
+                    used[i] = true;
+                    links[j] = Some(BranchLink {
+                        branch: out[s - 1][i].branch,
+                        mac: Some(m),
+                    });
+                }
+            }
+        }
+        let links = links
+            .into_iter()
+            .map(|l| {
+                l.unwrap_or_else(|| {
+                    next += 1;
+                    BranchLink {
+                        branch: next - 1,
+                        mac: None,
+                    }
+                })
+            })
+            .collect();
+        out.push(links);
+    }
+    out
 }
 
 /// First speed where `damping` (pairs of speed and damping ratio) crosses from `>= 0` to `< 0`, by linear interpolation between
@@ -575,7 +649,45 @@ pub fn modes_at(
     Ok(SpeedModes {
         speed,
         modes: lin.modes,
+        nq: lin.nq,
     })
+}
+
+/// The root-locus branches of the shown modes of `results` (per speed, the
+/// [`MODES_PER_SPEED`] least-damped oscillatory modes, least damped first, each with its
+/// [`BranchLink`]) and the number of branches. All oscillatory modes are followed by
+/// [`follow_branches`] on the generalised-coordinate part of their eigenvectors (so that a
+/// mode leaving the shown set for a speed keeps its branch); the branches of the shown modes
+/// are then renumbered 0, 1, ... in order of first appearance.
+fn shown_branches(results: &[SpeedModes]) -> (Vec<Vec<(&Mode, BranchLink)>>, usize) {
+    let osc: Vec<Vec<&Mode>> = results.iter().map(|r| r.oscillatory()).collect();
+    let vectors: Vec<Vec<&[c64]>> = osc
+        .iter()
+        .zip(results)
+        .map(|(ms, r)| {
+            ms.iter()
+                .map(|m| &m.vector[..r.nq.min(m.vector.len())])
+                .collect()
+        })
+        .collect();
+    let links = follow_branches(&vectors, MAC_THRESHOLD);
+    let mut renumber = std::collections::HashMap::new();
+    let shown = osc
+        .iter()
+        .zip(&links)
+        .map(|(ms, ls)| {
+            ms.iter()
+                .zip(ls)
+                .take(MODES_PER_SPEED)
+                .map(|(m, l)| {
+                    let n = renumber.len();
+                    let branch = *renumber.entry(l.branch).or_insert(n);
+                    (*m, BranchLink { branch, mac: l.mac })
+                })
+                .collect()
+        })
+        .collect();
+    (shown, renumber.len())
 }
 
 fn mode_json(m: &Mode) -> serde_json::Value {
@@ -810,6 +922,12 @@ fn write_linear(
         }
     }
 
+    // Root-locus branches: every oscillatory mode followed from speed to speed by the MAC of
+    // the position-like part of its eigenvector; the shown modes (the MODES_PER_SPEED least
+    // damped of a speed) keep the branch of their mode, renumbered 0, 1, ... in order of first
+    // appearance among the shown ones
+    let (branches, n_branches) = shown_branches(results);
+
     // CSV
     let mut th = TimeHistory::new(vec![
         Column::scaled("speed", vu.label, vu.factor_to_si),
@@ -828,14 +946,46 @@ fn write_linear(
         &th,
     )?;
 
+    let mut th = TimeHistory::new(vec![
+        Column::scaled("speed", vu.label, vu.factor_to_si),
+        Column::new("branch", "1"),
+        Column::new("re", "1/s"),
+        Column::new("im", "rad/s"),
+        Column::new("frequency", "Hz"),
+        Column::new("damping_ratio", "1"),
+    ])?;
+    for (r, shown) in results.iter().zip(&branches) {
+        for (m, link) in shown {
+            th.push_row(&[
+                r.speed,
+                link.branch as f64,
+                m.re,
+                m.im,
+                m.frequency_hz,
+                m.damping_ratio,
+            ])?;
+        }
+    }
+    dir.write_csv(
+        "root_locus.csv",
+        "root locus: the least-damped oscillatory modes per speed with their branch (followed by eigenvector MAC)",
+        &th,
+    )?;
+
     // JSON
     let per_speed: Vec<serde_json::Value> = results
         .iter()
-        .map(|r| {
+        .zip(&branches)
+        .map(|(r, shown)| {
             json!({
                 "speed": r.speed / vu.factor_to_si,
                 "speed_m_per_s": r.speed,
-                "modes": r.oscillatory().into_iter().take(MODES_PER_SPEED).map(mode_json).collect::<Vec<_>>(),
+                "modes": shown.iter().map(|(m, link)| {
+                    let mut v = mode_json(m);
+                    v["branch"] = json!(link.branch);
+                    v["mac_to_previous"] = json!(link.mac);
+                    v
+                }).collect::<Vec<_>>(),
                 "least_stable": least_stable(&r.modes).map(mode_json),
             })
         })
@@ -849,6 +999,13 @@ fn write_linear(
              linearised after a {SETTLE_TIME} s CVODE settling run on tangent track"
         ),
         "centre_plate": args.centre_plate.name(),
+        "branch_rule": format!(
+            "root-locus branches: oscillatory modes followed from speed to speed by the modal \
+             assurance criterion (MAC) of the generalised-coordinate part of their eigenvectors, \
+             matched one to one greedily (largest MAC first); a branch ends where its mode has \
+             no partner with MAC >= {MAC_THRESHOLD} at the next speed, and a new one starts; \
+             mac_to_previous is the MAC with the mode it continues"
+        ),
         "critical_speed_rule": "first zero crossing of the smallest damping ratio over all eigenvalues (any frequency), linear interpolation between listed speeds",
         "critical_speed": v_crit.map(|v| v / vu.factor_to_si),
         "critical_mode": crossing_mode.map(mode_json),
@@ -893,14 +1050,12 @@ fn write_linear(
         &Figure::new("Linear stability on tangent track").panel(panel),
     )?;
 
-    // Root locus: at each speed the MODES_PER_SPEED least-damped oscillatory modes, ranked by
-    // frequency; the k-th of every speed are joined into one line in order of speed (mode
-    // tracking by frequency rank: an approximation, which mislinks two modes where their
-    // frequencies cross), with a small cross at each eigenvalue (the plot layer draws lines
-    // only).
+    // Root locus: at each speed the MODES_PER_SPEED least-damped oscillatory modes, each on
+    // its branch (`branches`), the points of a branch joined into one line in order of speed,
+    // with a small cross at each eigenvalue (the plot layer draws lines only).
     let mut panel = Panel::new(
         format!(
-            "Root locus, {:.0} to {:.0} {} (oscillatory modes, joined by frequency rank)",
+            "Root locus, {:.0} to {:.0} {} (oscillatory modes, followed by eigenvector similarity (MAC))",
             results.first().map_or(0.0, |r| r.speed) / vu.factor_to_si,
             results.last().map_or(0.0, |r| r.speed) / vu.factor_to_si,
             vu.label
@@ -909,18 +1064,10 @@ fn write_linear(
         "Im [rad/s]",
     );
     let d = 0.005 * 2.0 * std::f64::consts::PI * MAX_FREQUENCY_HZ;
-    let ranked: Vec<Vec<&Mode>> = results
-        .iter()
-        .map(|r| {
-            let mut ms: Vec<&Mode> = r.oscillatory().into_iter().take(MODES_PER_SPEED).collect();
-            ms.sort_by(|a, b| a.im.total_cmp(&b.im));
-            ms
-        })
-        .collect();
-    for k in 0..MODES_PER_SPEED {
+    for b in 0..n_branches {
         let mut path = Vec::new();
-        for ms in &ranked {
-            if let Some(m) = ms.get(k) {
+        for shown in &branches {
+            for (m, _) in shown.iter().filter(|(_, l)| l.branch == b) {
                 let (x, y) = (m.re, m.im);
                 path.extend([
                     (x, y),
@@ -934,7 +1081,7 @@ fn write_linear(
             }
         }
         if !path.is_empty() {
-            panel = panel.series(format!("rank {}", k + 1), path);
+            panel = panel.series(format!("branch {b}"), path);
         }
     }
     panel = panel.marker(0.0, "Re = 0");
@@ -1226,5 +1373,141 @@ mod tests {
         assert!((v - 25.0).abs() < 1e-12, "{v}");
         assert_eq!(critical_speed(&[(10.0, 0.1), (20.0, 0.05)]), None);
         assert_eq!(critical_speed(&[(10.0, 0.1)]), None);
+    }
+
+    fn cv(xs: &[(f64, f64)]) -> Vec<c64> {
+        xs.iter().map(|&(re, im)| c64::new(re, im)).collect()
+    }
+
+    /// Two synthetic modes A and B with nearly orthogonal eigenvectors (each turning a little
+    /// with speed and carrying an arbitrary complex phase) whose frequencies swap order
+    /// between the speeds: A rises from 2.0 to 3.2 Hz, B falls from 3.0 to 1.8 Hz.
+    fn crossing_pair() -> Vec<[(f64, Vec<c64>); 2]> {
+        (0..3)
+            .map(|s| {
+                let t = s as f64;
+                let ca = c64::from_polar(1.0 + t, 0.7 * t);
+                let cb = c64::from_polar(2.0 - 0.5 * t, -1.1 * t + 0.3);
+                let a: Vec<c64> = cv(&[(1.0, 0.0), (0.1 * t, 0.0), (0.0, 0.05)])
+                    .into_iter()
+                    .map(|x| x * ca)
+                    .collect();
+                let b: Vec<c64> = cv(&[(-0.1 * t, 0.0), (1.0, 0.0), (0.2, 0.0)])
+                    .into_iter()
+                    .map(|x| x * cb)
+                    .collect();
+                [(2.0 + 0.6 * t, a), (3.0 - 0.6 * t, b)]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn branches_follow_eigenvectors_where_frequencies_cross() {
+        let speeds = crossing_pair();
+        // each speed lists its modes by frequency, as the frequency rank did
+        let lists: Vec<Vec<(f64, &[c64], char)>> = speeds
+            .iter()
+            .map(|p| {
+                let mut l = vec![(p[0].0, &p[0].1[..], 'A'), (p[1].0, &p[1].1[..], 'B')];
+                l.sort_by(|x, y| x.0.total_cmp(&y.0));
+                l
+            })
+            .collect();
+        // frequency rank joins the lowest of each speed: A, then B (the frequencies crossed)
+        let rank0: Vec<char> = lists.iter().map(|l| l[0].2).collect();
+        assert_eq!(rank0, ['A', 'B', 'B']);
+        let vectors: Vec<Vec<&[c64]>> = lists
+            .iter()
+            .map(|l| l.iter().map(|m| m.1).collect())
+            .collect();
+        let links = follow_branches(&vectors, MAC_THRESHOLD);
+        let branch_of = |name: char| -> Vec<usize> {
+            lists
+                .iter()
+                .zip(&links)
+                .map(|(l, ls)| ls[l.iter().position(|m| m.2 == name).unwrap()].branch)
+                .collect()
+        };
+        let (a, b) = (branch_of('A'), branch_of('B'));
+        assert!(a.iter().all(|&x| x == a[0]), "A: {a:?}");
+        assert!(b.iter().all(|&x| x == b[0]), "B: {b:?}");
+        assert_ne!(a[0], b[0]);
+        // the links carry the MAC of the continued pair, none at the start
+        assert!(links[0].iter().all(|l| l.mac.is_none()));
+        for l in links[1..].iter().flatten() {
+            assert!(l.mac.unwrap() > 0.9, "{l:?}");
+        }
+    }
+
+    #[test]
+    fn a_branch_ends_below_the_threshold_and_matching_is_one_to_one() {
+        let e = |k: usize| -> Vec<c64> {
+            (0..3)
+                .map(|i| c64::new(if i == k { 1.0 } else { 0.0 }, 0.0))
+                .collect()
+        };
+        let (e0, e1, e2) = (e(0), e(1), e(2));
+        // 0.6 e0 + 0.8 e1 has MAC 0.36 with e0 and 0.64 with e1
+        let mix = cv(&[(0.6, 0.0), (0.0, 0.8), (0.0, 0.0)]);
+        let speeds: Vec<Vec<&[c64]>> = vec![
+            vec![&e0, &e1],
+            // e2 is new; mix continues e1 (0.64 >= 0.5), e0 ends (0.36 < 0.5)
+            vec![&e2, &mix],
+            // both resemble mix, only the better one (the copy, MAC 1) takes its branch
+            vec![&e1, &mix, &e2],
+        ];
+        let links = follow_branches(&speeds, MAC_THRESHOLD);
+        let ids: Vec<Vec<usize>> = links
+            .iter()
+            .map(|l| l.iter().map(|x| x.branch).collect())
+            .collect();
+        assert_eq!(ids, vec![vec![0, 1], vec![2, 1], vec![3, 1, 2]]);
+        assert!((links[1][1].mac.unwrap() - 0.64).abs() < 1e-12);
+        assert!(links[1][0].mac.is_none());
+        assert!((links[2][1].mac.unwrap() - 1.0).abs() < 1e-12);
+        assert!(links[2][0].mac.is_none());
+    }
+
+    /// `shown_branches` compares the generalised coordinates only: here the modes' positions
+    /// are orthogonal and constant, their velocity-like parts swap between the speeds, so
+    /// that over all components each mode would resemble the other one of the next speed.
+    #[test]
+    fn shown_branches_compare_the_position_part() {
+        let mode = |f: f64, pos: [f64; 2], vel: [f64; 2]| Mode {
+            re: -0.1,
+            im: 2.0 * std::f64::consts::PI * f,
+            frequency_hz: f,
+            damping_ratio: 0.1 / (2.0 * std::f64::consts::PI * f),
+            dominant: vec![],
+            vector: cv(&[(pos[0], 0.0), (pos[1], 0.0), (vel[0], 0.0), (vel[1], 0.0)]),
+        };
+        let results: Vec<SpeedModes> = [(2.0, 3.0, [5.0, 0.0]), (3.0, 2.0, [0.0, 5.0])]
+            .iter()
+            .enumerate()
+            .map(|(s, &(fa, fb, va))| SpeedModes {
+                speed: 10.0 * (s + 1) as f64,
+                modes: vec![
+                    mode(fa, [1.0, 0.0], va),
+                    mode(fb, [0.0, 1.0], [va[1], va[0]]),
+                ],
+                nq: 2,
+            })
+            .collect();
+        // over all components A would continue as B
+        let all = |s: usize, k: usize| &results[s].modes[k].vector[..];
+        assert!(mac(all(0, 0), all(1, 1)) > 0.9 && mac(all(0, 0), all(1, 0)) < 0.01);
+        let (shown, n) = shown_branches(&results);
+        assert_eq!(n, 2);
+        let branch_at = |s: usize, pos0: f64| {
+            shown[s]
+                .iter()
+                .find(|(m, _)| m.vector[0].re == pos0)
+                .unwrap()
+                .1
+                .branch
+        };
+        assert_eq!(branch_at(0, 1.0), branch_at(1, 1.0));
+        assert_eq!(branch_at(0, 0.0), branch_at(1, 0.0));
+        assert_ne!(branch_at(0, 1.0), branch_at(0, 0.0));
     }
 }

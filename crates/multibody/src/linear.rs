@@ -124,7 +124,11 @@ mod tests {
     #[test]
     fn mac_is_one_for_a_complex_multiple_and_zero_for_orthogonal_vectors() {
         let a = v(&[(1.0, 0.5), (-0.3, 2.0), (0.0, -1.2), (4.0, 0.0)]);
-        for s in [c64::new(0.3, -2.1), c64::new(-1e-3, 0.0), c64::new(0.0, 7.0)] {
+        for s in [
+            c64::new(0.3, -2.1),
+            c64::new(-1e-3, 0.0),
+            c64::new(0.0, 7.0),
+        ] {
             let b: Vec<c64> = a.iter().map(|x| x * s).collect();
             assert!((mac(&a, &b) - 1.0).abs() < 1e-12, "{}", mac(&a, &b));
             assert!((mac(&b, &a) - 1.0).abs() < 1e-12);
