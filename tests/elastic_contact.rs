@@ -550,20 +550,8 @@ fn a_rail_mass_on_its_foundation_is_in_series_with_the_contact() {
         damping: 0.0,
         mass: 150.0,
     };
-    let m = wheelset_on_rails(0.0, false, HertzLaw::Curvatures(STEEL), None, Some(rv));
-    let mut sys = MbsSystem::new(m, JacobianMode::Dense);
-    let x0 = vec![0.0; sys.model().ode_len()];
-    sys.model_mut().init_modes(0.0, &x0).unwrap();
-    let mut start = x0.clone();
-    start[sys.model().q_index(0, Dir::Z).unwrap()] = -2e-5;
-    sys.model_mut().init_modes(0.0, &start).unwrap();
-    let eq = solve(&mut sys, 0.0, &start, &EquilibriumOptions::default(), 0.0).unwrap();
-    let n = MASS * G / 2.0;
-    let es = STEEL.contact_modulus();
-    let d = (9.0 * n * n / (16.0 * es * es * R0)).cbrt();
-    let z = eq.x[sys.model().q_index(0, Dir::Z).unwrap()];
-    let sink = d + n / rv.stiffness;
-    assert!((-z / sink - 1.0).abs() < 5e-3, "sink {} vs {sink}", -z);
+    let (mut sys, x, z, sink) = rest_on_rails(rv);
+    let (n, d) = static_patch();
     let kc = 1.5 * n / d;
     // eigenfrequencies (Hz) of [[a, -b], [-c, e]]
     let chain = |a: f64, b: f64, c: f64, e: f64| {
@@ -584,7 +572,7 @@ fn a_rail_mass_on_its_foundation_is_in_series_with_the_contact() {
         kc * A / mr,
         (kc + rv.stiffness) / mr,
     );
-    let lin = linearise(&mut sys, 0.0, &eq.x).unwrap();
+    let lin = linearise(&mut sys, 0.0, &x).unwrap();
     let freqs: Vec<f64> = lin
         .modes
         .iter()
@@ -612,16 +600,29 @@ fn a_massless_rail_deflects_by_the_wheel_load_over_its_stiffness() {
         damping: 1e5,
         mass: 0.0,
     };
+    rest_on_rails(rv);
+}
+
+/// A resting wheel's normal force and Hertz approach (Johnson eq. 4.23).
+fn static_patch() -> (f64, f64) {
+    let n = MASS * G / 2.0;
+    let es = STEEL.contact_modulus();
+    (n, (9.0 * n * n / (16.0 * es * es * R0)).cbrt())
+}
+
+/// The cylindrical wheelset at rest on rails of vertical flexibility `rv`, its sink asserted
+/// to be Hertz's approach plus the foundation's deflection `N / k_f` (0.5 %): the system, the
+/// equilibrium state, the sink and its closed form.
+fn rest_on_rails(rv: RailVertical) -> (MbsSystem, Vec<f64>, f64, f64) {
     let m = wheelset_on_rails(0.0, false, HertzLaw::Curvatures(STEEL), None, Some(rv));
     let mut sys = MbsSystem::new(m, JacobianMode::Dense);
     let mut start = vec![0.0; sys.model().ode_len()];
     start[sys.model().q_index(0, Dir::Z).unwrap()] = -2e-5;
     sys.model_mut().init_modes(0.0, &start).unwrap();
     let eq = solve(&mut sys, 0.0, &start, &EquilibriumOptions::default(), 0.0).unwrap();
-    let n = MASS * G / 2.0;
-    let es = STEEL.contact_modulus();
-    let d = (9.0 * n * n / (16.0 * es * es * R0)).cbrt();
+    let (n, d) = static_patch();
     let z = eq.x[sys.model().q_index(0, Dir::Z).unwrap()];
     let sink = d + n / rv.stiffness;
     assert!((-z / sink - 1.0).abs() < 5e-3, "sink {} vs {sink}", -z);
+    (sys, eq.x, z, sink)
 }
