@@ -53,6 +53,12 @@ use std::sync::Arc;
 
 /// Lowest damped frequency of a mode counted as oscillatory (Hz).
 pub const MIN_FREQUENCY_HZ: f64 = 0.1;
+/// Damping ratio below which (in magnitude) a mode is neutral and left out of the stability
+/// decision: a mode no dissipation acts on (an undamped suspension mode, such as a bogie's
+/// pitch on primary springs without dampers over an undamped contact; a rigid-body mode),
+/// whose damping ratio is the linearisation's round-off (some 1e-7) and changes sign from
+/// speed to speed without meaning instability.
+pub const NEUTRAL_DAMPING: f64 = 1e-5;
 /// Highest damped frequency of a mode counted as oscillatory (Hz).
 pub const MAX_FREQUENCY_HZ: f64 = 30.0;
 /// Duration of the CVODE settling run before the linearisation (s).
@@ -101,11 +107,12 @@ pub fn oscillatory(modes: &[Mode]) -> Vec<&Mode> {
 }
 
 /// The least-damped mode of all (any frequency; a real eigenvalue has damping ratio `+1`
-/// when stable and `-1` when divergent), the one that decides stability.
+/// when stable and `-1` when divergent), the one that decides stability; neutral modes
+/// (`|damping ratio| <` [`NEUTRAL_DAMPING`]) are left out.
 pub fn least_stable(modes: &[Mode]) -> Option<&Mode> {
     modes
         .iter()
-        .filter(|m| m.im >= 0.0)
+        .filter(|m| m.im >= 0.0 && m.damping_ratio.abs() >= NEUTRAL_DAMPING)
         .min_by(|a, b| a.damping_ratio.total_cmp(&b.damping_ratio))
 }
 
@@ -1006,7 +1013,7 @@ fn write_linear(
              no partner with MAC >= {MAC_THRESHOLD} at the next speed, and a new one starts; \
              mac_to_previous is the MAC with the mode it continues"
         ),
-        "critical_speed_rule": "first zero crossing of the smallest damping ratio over all eigenvalues (any frequency), linear interpolation between listed speeds",
+        "critical_speed_rule": "first zero crossing of the smallest damping ratio over all eigenvalues (any frequency; neutral modes, |damping ratio| < 1e-5, left out), linear interpolation between listed speeds",
         "critical_speed": v_crit.map(|v| v / vu.factor_to_si),
         "critical_mode": crossing_mode.map(mode_json),
         // the nonlinear run comes after this file is written: its results are nonlinear.json
@@ -1364,6 +1371,29 @@ fn print_nonlinear(units: UnitSystem, outcome: &NonlinearOutcome) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn neutral_modes_do_not_decide_stability() {
+        let mode = |re: f64, im: f64| {
+            let mag = (re * re + im * im).sqrt();
+            Mode {
+                re,
+                im,
+                frequency_hz: im / (2.0 * std::f64::consts::PI),
+                damping_ratio: -re / mag,
+                dominant: Vec::new(),
+                vector: Vec::new(),
+            }
+        };
+        // an undamped pitch mode whose round-off damping is -1e-7, and a hunting mode damped
+        // by 1 %: the hunting mode decides, the car is stable
+        let modes = [mode(5e-6, 50.0), mode(-0.3, 30.0)];
+        let m = least_stable(&modes).unwrap();
+        assert!((m.damping_ratio - 0.01).abs() < 1e-4, "{}", m.damping_ratio);
+        // a real instability is not neutral
+        let modes = [mode(5e-6, 50.0), mode(0.3, 30.0)];
+        assert!(least_stable(&modes).unwrap().damping_ratio < -1e-3);
+    }
 
     #[test]
     fn critical_speed_interpolates_the_first_crossing() {
