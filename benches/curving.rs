@@ -15,9 +15,11 @@
 //! alone (model built outside the timing) and, separately, the whole `simulate` call
 //! (loading, contact geometry, build, solve and the output replay).
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::measurement::WallTime;
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkGroup, Criterion};
 use dycurv::commands::SolverChoice;
 use dycurv::simulation::overrides::{with_scenario_overrides, Override, Setting};
+use dycurv::simulation::scenario::Scenario;
 use dycurv::simulation::{build_vehicle, prepare, scenario, simulate, BuiltVehicle};
 use dycurv_multibody::{EvalOut, JacobianMode, MbsSystem, Model};
 use dycurv_rail::creep::{
@@ -450,6 +452,28 @@ fn print_run_statistics() {
     }
 }
 
+/// Benchmark `name` in `g`: the solve alone of `model` on `scn` with `solver`, each iteration
+/// on a run prepared afresh (the preparation is not timed).
+fn solve_only(
+    g: &mut BenchmarkGroup<'_, WallTime>,
+    name: &str,
+    model: &str,
+    scn: &Scenario,
+    solver: SolverChoice,
+) {
+    g.bench_function(name, |b| {
+        b.iter_batched(
+            || prepare(Path::new(model), scn.clone(), solver, None).unwrap(),
+            |mut run| {
+                let r = run.solve(None, None).unwrap();
+                assert!(r.error.is_none());
+                black_box(r.stats.steps)
+            },
+            BatchSize::PerIteration,
+        )
+    });
+}
+
 fn bench_runs(c: &mut Criterion) {
     print_run_statistics();
     let mut g = c.benchmark_group("baseline curve entry (9 s)");
@@ -460,17 +484,7 @@ fn bench_runs(c: &mut Criterion) {
         ("RK4 1983 scheme", SolverChoice::Rk4),
     ] {
         let scn = scenario::load(Path::new(SCENARIO)).unwrap();
-        g.bench_function(format!("{name}: solve only"), |b| {
-            b.iter_batched(
-                || prepare(Path::new(MODEL), scn.clone(), s, None).unwrap(),
-                |mut run| {
-                    let r = run.solve(None, None).unwrap();
-                    assert!(r.error.is_none());
-                    black_box(r.stats.steps)
-                },
-                BatchSize::PerIteration,
-            )
-        });
+        solve_only(&mut g, &format!("{name}: solve only"), MODEL, &scn, s);
         g.bench_function(
             format!("{name}: whole run (load, build, solve, output replay)"),
             |b| {
@@ -528,17 +542,7 @@ fn bench_runs(c: &mut Criterion) {
         };
         let scn = scenario::load(Path::new(SCENARIO)).unwrap();
         let scn = with_scenario_overrides(&scn, &[change]).unwrap();
-        g.bench_function(name, |b| {
-            b.iter_batched(
-                || prepare(Path::new(MODEL), scn.clone(), SolverChoice::Cvode, None).unwrap(),
-                |mut run| {
-                    let r = run.solve(None, None).unwrap();
-                    assert!(r.error.is_none());
-                    black_box(r.stats.steps)
-                },
-                BatchSize::PerIteration,
-            )
-        });
+        solve_only(&mut g, name, MODEL, &scn, SolverChoice::Cvode);
     }
     g.finish();
 }
@@ -573,20 +577,8 @@ fn bench_elastic(c: &mut Criterion) {
         g.bench_function(format!("rhs, {name} contact (start state)"), |b| {
             b.iter(|| sys.rhs(0.0, black_box(&x), &mut dx).unwrap())
         });
-        g.bench_function(
-            format!("curve entry 9 s, CVODE, {name} contact: solve only"),
-            |b| {
-                b.iter_batched(
-                    || prepare(Path::new(model), scn.clone(), SolverChoice::Cvode, None).unwrap(),
-                    |mut run| {
-                        let r = run.solve(None, None).unwrap();
-                        assert!(r.error.is_none());
-                        black_box(r.stats.steps)
-                    },
-                    BatchSize::PerIteration,
-                )
-            },
-        );
+        let label = format!("curve entry 9 s, CVODE, {name} contact: solve only");
+        solve_only(&mut g, &label, model, &scn, SolverChoice::Cvode);
     }
     g.finish();
 }

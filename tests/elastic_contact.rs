@@ -11,9 +11,9 @@ use dycurv_multibody::{
 };
 use dycurv_rail::creep::{CreepCoefficients, CreepModel, LoadScaling, Material, NominalPatch};
 use dycurv_rail::elastic_contact::{
-    ConicalGap, ElasticParams, ElasticWheelRail, HertzLaw, RailVertical,
+    ConicalGap, ElasticParams, ElasticWheelRail, GuardKind, HertzLaw, PatchGuard, RailVertical,
 };
-use dycurv_rail::wheel_rail_contact::{ConicalGeometry, WheelRailParams};
+use dycurv_rail::wheel_rail_contact::{ConicalGeometry, Side, WheelRailParams};
 use dycurv_solvers::{Direction, EvalError, Options, SimResult, Solver, Tolerance};
 use std::sync::Arc;
 
@@ -253,6 +253,22 @@ fn bounce_and_roll_frequencies_are_the_contact_springs() {
     assert!((fr / f_roll - 1.0).abs() < 0.01, "roll {fr} vs {f_roll} Hz");
 }
 
+/// Times of the events of `r` in which a guard of kind `kind` of the left tread patch fired
+/// (read from the guards' typed tags).
+fn left_tread_events(r: &SimResult, kind: GuardKind) -> Vec<f64> {
+    r.events
+        .iter()
+        .filter(|e| {
+            e.guards.iter().any(|g| {
+                g.owner
+                    .and_then(|o| PatchGuard::from_tag(o.tag))
+                    .is_some_and(|p| p.side == Side::Left && p.region == 0 && p.kind == kind)
+            })
+        })
+        .map(|e| e.t)
+        .collect()
+}
+
 fn run(sys: &mut MbsSystem, x0: &[f64], t_end: f64, interval: f64) -> SimResult {
     let o = Options {
         t_end,
@@ -360,26 +376,8 @@ fn a_roll_moment_lifts_the_wheel_which_lands_where_the_pivot_says() {
     sys.model_mut().init_modes(0.0, &x_rest).unwrap();
     let r = run(&mut sys, &x_rest, t_land + 0.01, 1e-4);
     let m = sys.model();
-    let lifts: Vec<f64> = r
-        .events
-        .iter()
-        .filter(|e| {
-            e.guards
-                .iter()
-                .any(|g| g.name.contains("left tread leaves"))
-        })
-        .map(|e| e.t)
-        .collect();
-    let lands: Vec<f64> = r
-        .events
-        .iter()
-        .filter(|e| {
-            e.guards
-                .iter()
-                .any(|g| g.name.contains("left tread touches"))
-        })
-        .map(|e| e.t)
-        .collect();
+    let lifts = left_tread_events(&r, GuardKind::Release);
+    let lands = left_tread_events(&r, GuardKind::Touch);
     assert!(!lifts.is_empty() && !lands.is_empty(), "{:?}", r.events);
     assert!(
         (lifts[0] / t_l - 1.0).abs() < 0.01,
@@ -525,15 +523,8 @@ fn a_pushed_wheel_climbs_at_nadal_limit() {
     eprintln!("climb at {t} s: L/V {lv} vs Nadal {nadal}");
     assert!((lv / nadal - 1.0).abs() < 0.03, "L/V {lv} vs {nadal}");
     // the climb follows the tread's unloading (a located lift-off of the left tread)
-    let tread_off = r
-        .events
-        .iter()
-        .find(|e| {
-            e.guards
-                .iter()
-                .any(|g| g.name.contains("left tread leaves"))
-        })
-        .map(|e| e.t)
+    let tread_off = *left_tread_events(&r, GuardKind::Release)
+        .first()
         .expect("the left tread unloads");
     assert!(tread_off < t, "tread off at {tread_off} s, climb at {t} s");
 }
