@@ -22,7 +22,11 @@ fn scenario_variant(name: &str, edits: &[(&str, &str)]) -> PathBuf {
         t = t.replace(from, to);
     }
     let p = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}.ron"));
-    std::fs::write(&p, t).unwrap();
+    // written under a name of its own and renamed into place: two tests write the same
+    // variant, and a test reading it while the other truncates it read an empty file
+    let tmp = p.with_extension(format!("ron.{:?}.tmp", std::thread::current().id()));
+    std::fs::write(&tmp, t).unwrap();
+    std::fs::rename(&tmp, &p).unwrap();
     p
 }
 
