@@ -304,6 +304,14 @@ impl Source {
                 _ => format!("spec {p}"),
             },
             GeometrySource::Functions(p) => format!("functions {p}"),
+            GeometrySource::Rsgeo {
+                file,
+                shear_modulus,
+                ..
+            } => format!(
+                "RSGEO contact table {file} (Kalker coefficients with G = {} Pa)",
+                crate::output::format_number(*shear_modulus)
+            ),
             GeometrySource::Conical {
                 r0,
                 a,

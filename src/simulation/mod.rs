@@ -429,6 +429,7 @@ pub fn prepare(
         .init_modes(0.0, &x0)
         .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
     let x0 = settled_on_elastic_contacts(&mut sys, &parts, x0, &def, vehicle_path, &scn)?;
+    let x0 = offset_wheelsets(&mut sys, &parts, x0, &scn)?;
     let rtol = rtol.unwrap_or(scn.def.rtol);
     let options = Options {
         t_end: scn.def.duration,
@@ -835,6 +836,44 @@ pub fn at_rest(
         .init_modes(0.0, &eq.x)
         .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
     Ok(eq.x)
+}
+
+/// `x0` with the scenario's initial lateral displacements added to its wheelsets (named as
+/// the vehicle names them), and the modes set again there; an unknown wheelset name is an
+/// error of the scenario file naming the field and the names there are.
+pub fn offset_wheelsets(
+    sys: &mut MbsSystem,
+    parts: &vehicle::VehicleParts,
+    mut x0: Vec<f64>,
+    scn: &Scenario,
+) -> Result<Vec<f64>, CliError> {
+    if scn.initial_lateral.is_empty() {
+        return Ok(x0);
+    }
+    for (name, y) in &scn.initial_lateral {
+        let k = parts
+            .wheelset_names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| CliError::Model {
+                path: Some(scn.path.clone()),
+                line: None,
+                field: format!("initial_lateral.{name}"),
+                message: format!(
+                    "no wheelset {name:?} in this vehicle (its wheelsets: {})",
+                    parts.wheelset_names.join(", ")
+                ),
+            })?;
+        let i = sys
+            .model()
+            .q_index(parts.wheelsets[k], dycurv_multibody::Dir::Y)
+            .ok_or_else(|| CliError::Internal(format!("wheelset {name} has no lateral freedom")))?;
+        x0[i] += y;
+    }
+    sys.model_mut()
+        .init_modes(0.0, &x0)
+        .map_err(|e| CliError::Internal(format!("initial modes: {e}")))?;
+    Ok(x0)
 }
 
 /// The start state of a vehicle with elastic contacts: its static equilibrium at the start

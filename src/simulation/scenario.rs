@@ -63,6 +63,11 @@ pub struct ScenarioDef {
     /// unit system.
     #[serde(default = "default_lowpass")]
     pub lowpass_cutoff: f64,
+    /// Lateral displacements (lengths in the file's units) added at t = 0 to the named
+    /// wheelsets (`ws1` the leading, as `dycurv describe` lists them) of the start state: a
+    /// transient from offset wheelsets. Default none (the vehicle starts centred).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub initial_lateral: std::collections::BTreeMap<String, f64>,
 }
 
 fn default_interval() -> f64 {
@@ -94,6 +99,8 @@ pub struct Scenario {
     pub speed: f64,
     /// Start arc length of the leading wheelset (m).
     pub lead_start: f64,
+    /// Lateral displacements (m) added to the named wheelsets at t = 0.
+    pub initial_lateral: Vec<(String, f64)>,
     /// Changes this case runs with (`dycurv run --set`, `dycurv batch --vary`): those of the
     /// scenario are already applied to `def` (see
     /// [`super::overrides::with_scenario_overrides`]), those of the vehicle are applied when
@@ -332,6 +339,20 @@ pub fn from_def(def: ScenarioDef, path: &Path) -> Result<Scenario, CliError> {
         Quantity::Length,
     )?;
     let warnings = plausibility(&def, path, &track, speed, lead_start)?;
+    let initial_lateral = def
+        .initial_lateral
+        .iter()
+        .map(|(w, y)| {
+            conv(
+                u,
+                path,
+                &format!("initial_lateral.{w}"),
+                *y,
+                Quantity::Length,
+            )
+            .map(|y| (w.clone(), y))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     // the track's own checks (section fields, superelevation steps, irregularities) now, so
     // that bad input is reported before any output folder exists
     if let Err(e) = dycurv_rail::track::Track::new(track.clone()) {
@@ -348,6 +369,7 @@ pub fn from_def(def: ScenarioDef, path: &Path) -> Result<Scenario, CliError> {
         track,
         speed,
         lead_start,
+        initial_lateral,
         overrides: Vec::new(),
         warnings,
     })

@@ -133,6 +133,85 @@ pub fn critical_speed(damping: &[(f64, f64)]) -> Option<f64> {
     })
 }
 
+/// Real part (1/s) below which, in magnitude, a real eigenvalue is neutral (a rigid-body or
+/// integrator mode whose sign is round-off) and left out of the stability decision.
+pub const NEUTRAL_REAL: f64 = 1e-6;
+
+/// The linear critical speed and the mode that crosses there: the lowest speed at which a
+/// mode becomes unstable, interpolated linearly along that mode's own branch. Every complex
+/// mode (any frequency) is followed from speed to speed by [`follow_branches`] on the
+/// position-like part of its eigenvector; a branch crosses between two consecutive speeds
+/// where its damping ratio goes from `>= 0` to `< 0`, and the crossing is interpolated in
+/// that ratio (neutral values, `|zeta| <` [`NEUTRAL_DAMPING`], do not count). A real
+/// eigenvalue crossing zero (divergence) is interpolated in the largest non-neutral real part
+/// ([`NEUTRAL_REAL`]). `None` without a crossing, or when a mode is already unstable at the
+/// lowest speed (the crossing is not bracketed). Interpolating along a branch, not in the
+/// smallest damping ratio of each speed, keeps two different modes from being joined: a
+/// lightly damped stable mode that is the least damped below the crossing would otherwise
+/// pull the interpolated speed to the speed listed below it.
+pub fn branch_crossing(results: &[SpeedModes]) -> Option<(f64, &Mode)> {
+    let mut order: Vec<usize> = (0..results.len()).collect();
+    order.sort_by(|&a, &b| results[a].speed.total_cmp(&results[b].speed));
+    let first = results.get(*order.first()?)?;
+    if least_stable(&first.modes).is_some_and(|m| m.damping_ratio < 0.0) {
+        return None;
+    }
+    let complex: Vec<Vec<&Mode>> = order
+        .iter()
+        .map(|&k| results[k].modes.iter().filter(|m| m.im > 0.0).collect())
+        .collect();
+    let vectors: Vec<Vec<&[c64]>> = complex
+        .iter()
+        .zip(&order)
+        .map(|(ms, &k)| {
+            ms.iter()
+                .map(|m| &m.vector[..results[k].nq.min(m.vector.len())])
+                .collect()
+        })
+        .collect();
+    let links = follow_branches(&vectors, MAC_THRESHOLD);
+    let neutral = |z: f64| z.abs() < NEUTRAL_DAMPING;
+    let mut best: Option<(f64, &Mode)> = None;
+    for s in 1..order.len() {
+        let (v0, v1) = (results[order[s - 1]].speed, results[order[s]].speed);
+        let prev: std::collections::HashMap<usize, &Mode> = complex[s - 1]
+            .iter()
+            .zip(&links[s - 1])
+            .map(|(m, l)| (l.branch, *m))
+            .collect();
+        for (m, l) in complex[s].iter().zip(&links[s]) {
+            let Some(p) = l.mac.and_then(|_| prev.get(&l.branch)) else {
+                continue;
+            };
+            let (z0, z1) = (p.damping_ratio, m.damping_ratio);
+            if neutral(z0) || neutral(z1) || !(z0 >= 0.0 && z1 < 0.0) {
+                continue;
+            }
+            let vc = v0 + (v1 - v0) * z0 / (z0 - z1);
+            if best.is_none_or(|b| vc < b.0) {
+                best = Some((vc, *m));
+            }
+        }
+        // divergence: the largest non-neutral real eigenvalue
+        let real = |k: usize| {
+            results[order[k]]
+                .modes
+                .iter()
+                .filter(|m| m.im == 0.0 && m.re.abs() >= NEUTRAL_REAL)
+                .max_by(|a, b| a.re.total_cmp(&b.re))
+        };
+        if let (Some(a), Some(b)) = (real(s - 1), real(s)) {
+            if a.re <= 0.0 && b.re > 0.0 {
+                let vc = v0 + (v1 - v0) * (-a.re) / (b.re - a.re);
+                if best.is_none_or(|x| vc < x.0) {
+                    best = Some((vc, b));
+                }
+            }
+        }
+    }
+    best
+}
+
 /// The vehicle of `vehicle_path` on a straight tangent of [`TRACK_LENGTH`] at `speed`, its
 /// carbody centre at `s0`; with `free_centre_plates` the centre-plate friction is replaced by
 /// no yaw restraint.
@@ -835,15 +914,9 @@ fn write_linear(
         .iter()
         .filter_map(|r| least_stable(&r.modes).map(|m| (r.speed, m)))
         .collect();
-    let zeta_all: Vec<(f64, f64)> = margin.iter().map(|(v, m)| (*v, m.damping_ratio)).collect();
-    let v_crit = critical_speed(&zeta_all);
-    // the mode that crosses: the least-stable one at the first unstable speed of the crossing
-    let crossing_mode = v_crit.and_then(|vc| {
-        margin
-            .iter()
-            .find(|(v, m)| *v >= vc && m.damping_ratio < 0.0)
-            .map(|(_, m)| *m)
-    });
+    let crossing = branch_crossing(results);
+    let v_crit = crossing.map(|c| c.0);
+    let crossing_mode = crossing.map(|c| c.1);
     for ((v, m), (_, osc)) in margin.iter().zip(&least) {
         let outside = match osc {
             Some(o) => m.damping_ratio < o.damping_ratio - 1e-12,
@@ -946,7 +1019,7 @@ fn write_linear(
              no partner with MAC >= {MAC_THRESHOLD} at the next speed, and a new one starts; \
              mac_to_previous is the MAC with the mode it continues"
         ),
-        "critical_speed_rule": "first zero crossing of the smallest damping ratio over all eigenvalues (any frequency; neutral modes, |damping ratio| < 1e-5, left out), linear interpolation between listed speeds",
+        "critical_speed_rule": "lowest zero crossing of a mode's damping ratio along its own branch (modes of any frequency followed from speed to speed by the MAC of their eigenvectors; neutral modes, |damping ratio| < 1e-5, left out), linear interpolation between the two listed speeds around it; a real eigenvalue crossing zero interpolated in its real part",
         "critical_speed": v_crit.map(|v| v / vu.factor_to_si),
         "critical_mode": crossing_mode.map(mode_json),
         // the nonlinear run comes after this file is written: its results are nonlinear.json

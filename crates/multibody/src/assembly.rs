@@ -580,6 +580,31 @@ impl MbsSystem {
         r.map(|_| j)
     }
 
+    /// The ODE form's Jacobian `df/dx` at `(t, x)` by central differences, column by column,
+    /// with increments `eps^(1/3)` times each state's typical magnitude (truncation and
+    /// round-off errors both about `eps^(2/3)`, 4e-11 relative, where the solvers' forward
+    /// differences make some 1e-8: enough to blur the damping ratio of an undamped mode), at
+    /// twice the evaluations. For linearisations, not for the solvers.
+    pub fn jacobian_central_at(&mut self, t: f64, x: &[f64]) -> Result<Mat<f64>, EvalError> {
+        let n = x.len();
+        let mut xp = x.to_vec();
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        let mut j_mat = Mat::<f64>::zeros(n, n);
+        for j in 0..n {
+            let typ = x[j].abs().max(self.dae_scale(j)).max(1e-12);
+            let h = (x[j] + f64::EPSILON.cbrt() * typ) - x[j];
+            xp[j] = x[j] + h;
+            self.f(t, &xp, &mut fp)?;
+            xp[j] = x[j] - h;
+            self.f(t, &xp, &mut fm)?;
+            xp[j] = x[j];
+            for i in 0..n {
+                j_mat[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        Ok(j_mat)
+    }
+
     /// Number of column groups of the last grouped Jacobian (n when dense).
     pub fn jacobian_groups(&self) -> Option<usize> {
         self.groups.as_ref().map(|g| g.1.len())

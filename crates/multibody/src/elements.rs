@@ -272,6 +272,25 @@ fn nominal_offset(b: &ModelBuilder, a: &Marker, m: &Marker) -> Vector3<f64> {
     )
 }
 
+/// The moment of a preload `p` (components in the station frame of marker `m`'s body) from
+/// its arm turning with the body: `(w x r) x p`, `w` the body's small rotation and `r` the
+/// marker's offset. The forces proportional to a deflection act at the nominal arm (their
+/// change of arm is of second order), but a preload is finite at zero deflection, and the
+/// turning of its arm is the first-order geometric stiffness of a carried weight: the
+/// destabilising roll moment of a carbody whose weight rests on springs below its centre of
+/// mass, which a static or modal result needs (lower sway).
+#[inline]
+fn preload_turning_moment(loads: &mut [BodyLoads], ctx: &EvalCtx<'_>, m: &Marker, p: Vector3<f64>) {
+    let q = &ctx.bodies[m.body].q;
+    let w = Vector3::new(q[3], q[4], q[5]);
+    let r = Vector3::new(m.pos[0], m.pos[1], m.pos[2]);
+    let mo = w.cross(&r).cross(&p);
+    let l = &mut loads[m.body].f;
+    l[3] += mo.x;
+    l[4] += mo.y;
+    l[5] += mo.z;
+}
+
 impl ForceElement for SpringDamper {
     fn name(&self) -> &str {
         &self.name
@@ -287,6 +306,15 @@ impl ForceElement for SpringDamper {
         let (f, _) = self.force_rel(ctx, rf.as_ref());
         apply_force_rel(loads, &self.b, rf.as_ref(), f);
         apply_force_rel(loads, &self.a, None, -f);
+        if self.preload != [0.0; 3] {
+            let p = Vector3::from(self.preload);
+            let pb = match &rf {
+                Some(rf) => rf.rotate_back(p),
+                None => p,
+            };
+            preload_turning_moment(loads, ctx, &self.b, pb);
+            preload_turning_moment(loads, ctx, &self.a, -p);
+        }
         Ok(())
     }
     fn outputs(&self) -> Vec<OutputChannel> {

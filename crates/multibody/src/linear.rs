@@ -57,9 +57,10 @@ pub struct Linearisation {
     pub nq: usize,
 }
 
-/// Linearise the ODE form of `sys` at `(t, x)` by forward differences and compute its modes.
+/// Linearise the ODE form of `sys` at `(t, x)` by central differences
+/// ([`MbsSystem::jacobian_central_at`]) and compute its modes.
 pub fn linearise(sys: &mut MbsSystem, t: f64, x: &[f64]) -> Result<Linearisation, EvalError> {
-    let a = sys.jacobian_at(t, x)?;
+    let a = sys.jacobian_central_at(t, x)?;
     let names = sys.model().state_names();
     let eig = a
         .eigen()

@@ -131,6 +131,24 @@ pub enum GeometrySource {
     Spec(String),
     /// User-supplied tabulated functions of the net excursion (RON), path relative to the file.
     Functions(String),
+    /// A DYTSI contact table (`RSGEO.dat`, path relative to the file) for an elastic contact
+    /// with `hertz: Tabulated`: one patch per wheel, its normal force, ellipse and Kalker
+    /// coefficients from the table at the wheel's lateral displacement
+    /// ([`crate::elastic_contact::rsgeo_gap`]). The table is in SI whatever the file's units.
+    /// With it the creep coefficients come from the table; the file's `tread`, `flange` and
+    /// `nominal_load` are then not used.
+    Rsgeo {
+        /// The table's path.
+        file: String,
+        /// How its columns are interpolated (default `CubicSpline`, DYTSI's `cspline`).
+        #[serde(default)]
+        interpolation: crate::contact_geometry::RsgeoInterpolation,
+        /// Shear modulus the Kalker coefficients are scaled with (a stress).
+        shear_modulus: f64,
+        /// Whether the creep law's spin moment is applied (default false: DYTSI applies none).
+        #[serde(default)]
+        spin_moment: bool,
+    },
     /// Conical wheels on knife-edge rails, optional flange cone: `(r0, a, lambda, flange)` with
     /// flange `(clearance, angle rad, dr, dy)`; lengths in the file's units.
     Conical {
@@ -616,6 +634,23 @@ pub fn prepare_geometry(
                 Ok((g, Vec::new()))
             })?
         }
+        GeometrySource::Rsgeo {
+            file,
+            interpolation,
+            shear_modulus,
+            spin_moment,
+        } => {
+            let fp = base.join(file);
+            memo::cached(&fp, || {
+                let t = crate::contact_geometry::RsgeoTable::load(&fp)
+                    .map_err(|e| gerr(e.to_string()))?
+                    .with_interpolation(*interpolation);
+                let g: Arc<dyn WheelsetGeometry> = Arc::new(
+                    crate::elastic_contact::RsgeoGeometry::new(t, *shear_modulus, *spin_moment),
+                );
+                Ok((g, Vec::new()))
+            })?
+        }
         GeometrySource::Conical {
             r0,
             a,
@@ -664,6 +699,7 @@ pub fn geometry_files(
             ]
         }
         GeometrySource::Functions(p) => vec![base.join(p)],
+        GeometrySource::Rsgeo { file, .. } => vec![base.join(file)],
         GeometrySource::Conical { .. } => Vec::new(),
     })
 }

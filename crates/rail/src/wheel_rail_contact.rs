@@ -69,7 +69,8 @@ pub enum Side {
 impl Side {
     /// Both sides, left first.
     pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
-    fn sign(self) -> f64 {
+    /// `+1` for the left wheel, `-1` for the right.
+    pub fn sign(self) -> f64 {
         match self {
             Side::Left => 1.0,
             Side::Right => -1.0,

@@ -763,6 +763,7 @@ impl ElasticGeometry for GapTable {
             delta: lin(&|n| n.delta),
             r: lin(&|n| n.r),
             curvatures: Some((lin(&|n| n.curvature_wheel), lin(&|n| n.curvature_rail))),
+            tabulated: None,
         })
     }
 

@@ -83,7 +83,7 @@ pub const COLUMNS: [&str; FILE_COLUMNS] = [
 ];
 
 /// How the columns are interpolated between the rows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum RsgeoInterpolation {
     /// Piecewise linear (GSL `linear`).
     Linear,

@@ -23,12 +23,15 @@
 //! rigid contact's, at the elastic normal force (creep coefficients scaled with the load by the
 //! file's law).
 
-use super::geometry::ElasticGeometry;
+use super::geometry::{ElasticGeometry, TabulatedPatch};
 use super::hertz::{hunt_crossley, HertzLaw, PatchStiffness};
 use super::modes::{
     pack, patch_states, slot, slot_side, wheel_code, GuardKind, PatchGuard, PatchState, SLOTS,
 };
-use crate::creep::{contact_work, ContactFrame, CreepForces, Creepages, LoadedPatch};
+use crate::creep::{
+    contact_work, ContactEllipse, ContactFrame, CreepCoefficients, CreepForces, CreepLaw,
+    Creepages, LoadedPatch, PatchProperties,
+};
 use crate::wheel_rail_contact::{
     contact_outputs, patch_frame_force, rail_rest, GeometryLookupError, Side, WheelRailParams,
     WheelsetMotion, WHEEL_OUTPUTS,
@@ -128,6 +131,38 @@ const SLOT_NONE: Slot = Slot {
     force: Vector3::new(0.0, 0.0, 0.0),
 };
 
+/// Creep forces of a patch whose contact table gives its Kalker coefficients (DYTSI's linear
+/// Kalker, [`super::rsgeo_gap`]): at normal force `n` the ellipse is `(a, b)` of `st`, and
+/// `f33 = G a b C11`, `f11 = G a b C22`, `f12 = G (a b)^{3/2} C23`, `f22 = 0`, under the file's
+/// creep law and friction (`law`); the spin moment is dropped unless the table keeps it.
+fn tabulated_creep(
+    t: &TabulatedPatch,
+    st: &PatchStiffness,
+    law: &LoadedPatch,
+    xi: &Creepages,
+    n: f64,
+) -> CreepForces {
+    let Some((a, b)) = st.semi_axes(n) else {
+        return CreepForces::ZERO;
+    };
+    let gab = t.shear_modulus * a * b;
+    let (c11, c22, c23) = t.kalker;
+    let props = PatchProperties {
+        coefficients: CreepCoefficients {
+            f11: gab * c22,
+            f12: gab * (a * b).sqrt() * c23,
+            f22: 0.0,
+            f33: gab * c11,
+        },
+        ellipse: Some(ContactEllipse { a, b }),
+    };
+    let mut f = law.law().forces(xi, n, law.mu(), &props);
+    if !t.spin_moment {
+        f.mz = 0.0;
+    }
+    f
+}
+
 /// Output channels of the elastic contact beyond the rigid contact's (per wheel).
 const ELASTIC_OUTPUTS: [(&str, Quantity); 7] = [
     ("penetration_tread", Quantity::Length),
@@ -221,18 +256,22 @@ impl ElasticWheelRail {
                     ..SLOT_NONE
                 };
                 if states[k] == PatchState::Contact {
-                    let st = self
-                        .p
-                        .hertz
-                        .stiffness(g.r, g.delta, g.curvatures, self.p.stiffness_scale)
-                        .map_err(|m| {
-                            EvalError::Fatal(format!(
-                                "{}: {} {} patch: {m}",
-                                self.name,
-                                side.name(),
-                                if region == 0 { "tread" } else { "flange" }
-                            ))
-                        })?;
+                    let st = match (self.p.hertz, &g.tabulated) {
+                        (HertzLaw::Tabulated, Some(t)) => {
+                            Ok(PatchStiffness::tabulated(t, self.p.stiffness_scale))
+                        }
+                        (law, _) => {
+                            law.stiffness(g.r, g.delta, g.curvatures, self.p.stiffness_scale)
+                        }
+                    }
+                    .map_err(|m| {
+                        EvalError::Fatal(format!(
+                            "{}: {} {} patch: {m}",
+                            self.name,
+                            side.name(),
+                            if region == 0 { "tread" } else { "flange" }
+                        ))
+                    })?;
                     sl.stiffness = Some(st);
                     sl.normal =
                         hunt_crossley(st.constant, self.p.damping, sl.approach, sl.approach_rate);
@@ -241,7 +280,10 @@ impl ElasticWheelRail {
                     } else {
                         &self.flange
                     };
-                    sl.creep = law.forces(&sl.xi, sl.normal);
+                    sl.creep = match &g.tabulated {
+                        Some(t) => tabulated_creep(t, &st, law, &sl.xi, sl.normal),
+                        None => law.forces(&sl.xi, sl.normal),
+                    };
                     sl.force = patch_frame_force(&sl.frame, sl.normal, &sl.creep);
                 }
                 out[k] = sl;

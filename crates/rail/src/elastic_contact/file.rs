@@ -48,6 +48,9 @@ pub enum HertzDef {
         /// The normal approach at that force (a length).
         approach: f64,
     },
+    /// Each patch's law through its contact table's static load and penetration (a
+    /// `Rsgeo` geometry; DYTSI's `N = N0 (1 + dq/q0)^{3/2}`).
+    Tabulated,
 }
 
 /// The elastic contact's parameters, in the file's units.
@@ -123,6 +126,7 @@ pub fn elastic_type(
                 .map_err(|e| FieldError::new(f("hertz.poisson_ratio"), e.to_string()))?;
             HertzLaw::Curvatures(m)
         }
+        HertzDef::Tabulated => HertzLaw::Tabulated,
         HertzDef::Fixed { load, approach } => HertzLaw::Fixed {
             load: c.pos(&f("hertz.load"), load, Quantity::Force)?,
             approach: c.pos(&f("hertz.approach"), approach, Quantity::Length)?,
@@ -193,6 +197,7 @@ pub fn def_in_si(
                 )?,
                 poisson_ratio,
             },
+            HertzDef::Tabulated => HertzDef::Tabulated,
             HertzDef::Fixed { load, approach } => HertzDef::Fixed {
                 load: c.v(&f("hertz.load"), load, Quantity::Force)?,
                 approach: c.v(&f("hertz.approach"), approach, Quantity::Length)?,

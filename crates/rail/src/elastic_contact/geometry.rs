@@ -38,6 +38,28 @@ pub struct GapPoint {
     /// Lateral profile curvatures of wheel and rail at the point (1/m, convex positive), where
     /// the geometry knows them (`None` for a conical wheel on a knife-edge rail).
     pub curvatures: Option<(f64, f64)>,
+    /// The patch's tabulated contact data, where the geometry is a contact table that gives
+    /// them (an RSGEO table, [`super::rsgeo_gap`]); `None` for a geometry from profiles.
+    pub tabulated: Option<TabulatedPatch>,
+}
+
+/// A patch's contact data as a contact table gives them at the static load: the Hertz law
+/// through the static point and the ellipse and Kalker coefficients there
+/// ([`super::rsgeo_gap`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TabulatedPatch {
+    /// Static normal force `N0` (N).
+    pub normal_force: f64,
+    /// Static penetration `q0` (m): `N = N0 (d / q0)^{3/2}`.
+    pub penetration: f64,
+    /// Semi-axes `(a, b)` at `N0` (m), scaling as `(N / N0)^{1/3}`.
+    pub semi_axes: (f64, f64),
+    /// Kalker's `C11`, `C22`, `C23`.
+    pub kalker: (f64, f64, f64),
+    /// Shear modulus the coefficients are scaled with (Pa).
+    pub shear_modulus: f64,
+    /// Whether the creep law's spin moment is applied (DYTSI applies none).
+    pub spin_moment: bool,
 }
 
 /// Undeformed wheel/rail gap geometry of a wheelset (see the module docs).
@@ -123,6 +145,7 @@ impl ElasticGeometry for ConicalGap {
                 delta: self.lambda.atan(),
                 r: self.r0 + s * self.lambda * e,
                 curvatures,
+                tabulated: None,
             }),
             (1, Some((yfc, ang, dr, dy))) => {
                 let t = ang.tan();
@@ -136,6 +159,7 @@ impl ElasticGeometry for ConicalGap {
                     delta: ang,
                     r: self.r0 + self.lambda * yfc + dr + t * (s * e - yfc),
                     curvatures,
+                    tabulated: None,
                 })
             }
             _ => Err(GeometryLookupError(format!(

@@ -103,6 +103,10 @@ pub enum HertzLaw {
         /// Normal approach (m) at `load`.
         approach: f64,
     },
+    /// Each patch's law through its contact table's static point, `N = N0 (d / q0)^{3/2}`,
+    /// with the table's ellipse scaled as `(N / N0)^{1/3}` (an RSGEO table,
+    /// [`super::rsgeo_gap`]); [`PatchStiffness::tabulated`].
+    Tabulated,
 }
 
 /// Hertz's constant of a patch and, where the curvatures are known, what its semi-axes need.
@@ -115,6 +119,15 @@ pub struct PatchStiffness {
 }
 
 impl PatchStiffness {
+    /// The stiffness of a tabulated patch, times `scale`: `C = N0 / q0^{3/2}` and the ellipse
+    /// `(a0, b0) (N / N0)^{1/3}`.
+    pub fn tabulated(t: &super::geometry::TabulatedPatch, scale: f64) -> PatchStiffness {
+        PatchStiffness {
+            constant: scale * t.normal_force / (t.penetration * t.penetration.sqrt()),
+            ellipse: Some((t.normal_force, t.semi_axes.0, t.semi_axes.1)),
+        }
+    }
+
     /// Semi-axes `(a, b)` (m) at normal force `n` (N, > 0), where known.
     pub fn semi_axes(&self, n: f64) -> Option<(f64, f64)> {
         let (ec, fa, fb) = self.ellipse?;
@@ -138,6 +151,10 @@ impl HertzLaw {
         scale: f64,
     ) -> Result<PatchStiffness, String> {
         match *self {
+            HertzLaw::Tabulated => Err("`hertz: Tabulated` needs a contact table (an RSGEO \
+                                        geometry) that gives the patch's static load and \
+                                        penetration"
+                .to_string()),
             HertzLaw::Fixed { load, approach } => Ok(PatchStiffness {
                 constant: scale * load / approach.powf(1.5),
                 ellipse: None,

@@ -188,6 +188,21 @@ pub fn geometry_si(
                 None => None,
             },
         },
+        GeometrySource::Rsgeo {
+            file,
+            interpolation,
+            shear_modulus,
+            spin_moment,
+        } => GeometrySource::Rsgeo {
+            file: file.clone(),
+            interpolation: *interpolation,
+            shear_modulus: c.pos(
+                &format!("{field}.shear_modulus"),
+                *shear_modulus,
+                Quantity::Stress,
+            )?,
+            spin_moment: *spin_moment,
+        },
         other => other.clone(),
     })
 }
@@ -240,6 +255,18 @@ impl ContactFactory {
                         .map_err(|e| format!("wheelset type {name:?}: elastic contact: {e}"))?;
                     // a law from curvatures needs a geometry that knows them: checked once
                     // at the centred tread, not found at the first evaluation of a run
+                    if e.hertz == HertzLaw::Tabulated {
+                        let p = g.gap_point(Side::Left, 0, 0.0, 0.0).map_err(|e| {
+                            format!("wheelset type {name:?}: elastic contact: {}", e.0)
+                        })?;
+                        if p.tabulated.is_none() {
+                            return Err(format!(
+                                "wheelset type {name:?}: contact.normal: `hertz: Tabulated` \
+                                 needs a contact table (`geometry: Rsgeo(...)`); this geometry \
+                                 is computed from profiles: use `hertz: Curvatures(...)`"
+                            ));
+                        }
+                    }
                     if let HertzLaw::Curvatures(_) = e.hertz {
                         let p = g.gap_point(Side::Left, 0, 0.0, 0.0).map_err(|e| {
                             format!("wheelset type {name:?}: elastic contact: {}", e.0)
@@ -256,7 +283,14 @@ impl ContactFactory {
                     }
                     Some(g)
                 }
-                None => None,
+                None => {
+                    // a geometry without the rigid contact's roll and height (a contact
+                    // table for penetration contact) refused here, not at the first step
+                    if let Err(e) = geometry.roll(None, 0.0) {
+                        return Err(format!("wheelset type {name:?}: rigid contact: {}", e.0));
+                    }
+                    None
+                }
             };
             let base = WheelRailParams {
                 geometry,
