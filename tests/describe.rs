@@ -20,12 +20,22 @@ const OUTPUTS: [&str; 6] = [
     "manifest.json",
 ];
 
-/// Every `models/*.ron` (templates and topologies), sorted.
+/// Every `models/*.ron` (templates and topologies), sorted; a model reading the DYTSI peer's
+/// reference folder (`../shared/reference`, beside the checkout) is left out, saying so, where
+/// that folder is absent.
 fn model_files() -> Vec<PathBuf> {
+    let shared = Path::new("../shared/reference").exists();
     let mut v: Vec<PathBuf> = std::fs::read_dir("models")
         .expect("models/ exists")
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .filter(|p| {
+            let needs = std::fs::read_to_string(p).is_ok_and(|t| t.contains("/shared/reference/"));
+            if needs && !shared {
+                eprintln!("{}: skipped, it reads ../shared/reference", p.display());
+            }
+            shared || !needs
+        })
         .collect();
     v.sort();
     v

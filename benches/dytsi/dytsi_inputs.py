@@ -86,12 +86,18 @@ def cases():
         # The shipped transient: 40 m/s, 10 s, LL 0.1 mm, TL 8 mm, sdirkNT1 abs 1e-8.
         "transient": document([transient("transient", 40.0, 10.0, 1e-4, 8e-3,
                                           solver("sdirkNT1", 1e-8, 1e-6, 0.01, -1.0))]),
-        # Jacobians at the centred state, 30..80 m/s: one step of 1e-6 s from rest, a dump.
-        "linear": document([bifurcation("linear", 30.0, 80.0, 1.0, 2e-6, "all", 0.0, 0.0,
+        # The same transient with the BDF solver at tight tolerances: DYTSI's reference for
+        # the accuracy of its shipped (sdirkNT1, abs 1e-8) run.
+        "transient-ref": document([transient("transient-ref", 40.0, 10.0, 1e-4, 8e-3,
+                                              solver("bdf", 1e-10, 1e-8, 0.01, -1.0))]),
+        # Jacobians at the centred state, 100..112 m/s every 0.5 m/s (around the hunting
+        # crossing): one step of 1e-6 s from rest, then a dump.
+        "linear": document([bifurcation("linear", 100.0, 112.0, 0.5, 2e-6, "all", 0.0, 0.0,
                                         solver("bdf", 1e-8, 1e-6, 1e-6, 1e-6))]),
-        # Continuation down: a limit cycle built at 70 m/s from TL 8 mm, then 10 s per
-        # 1 m/s step down to 20 m/s, each from the last state.
-        "down": document([bifurcation("down", 70.0, 20.0, -1.0, 10.0, "first", 1e-4, 8e-3, bdf)]),
+        # Continuation down: a limit cycle built at 130 m/s (above the linear critical
+        # speed) from TL 8 mm, then 10 s per 1 m/s step down to 60 m/s, each from the last
+        # state.
+        "down": document([bifurcation("down", 130.0, 60.0, -1.0, 10.0, "first", 1e-4, 8e-3, bdf)]),
         # The shipped straight sweep: 20..160 m/s, step 1, 10 s each, every speed from LL 0.1 mm.
         "up": document([bifurcation("up", 20.0, 160.0, 1.0, 10.0, "all", 1e-4, 0.0, bdf)]),
         # The 1600 m curve with 110 mm cant at four speeds: a 20 s entry ramp, then 10 s held.

@@ -63,7 +63,10 @@ fn seeds(rel: &str, suffix: &str) -> Vec<(String, String)> {
 /// written elsewhere still finds them.
 fn absolute_paths(text: &str) -> String {
     let profiles = std::fs::canonicalize(root().join("profiles")).unwrap();
+    // the DYTSI peer's reference folder beside the checkout (a model reading its contact table)
+    let shared = root().join("../shared");
     text.replace("\"../profiles/", &format!("\"{}/", profiles.display()))
+        .replace("\"../../shared/", &format!("\"{}/", shared.display()))
         .replace("wheel: \"", &format!("wheel: \"{}/", profiles.display()))
         .replace("rail: \"", &format!("rail: \"{}/", profiles.display()))
 }
@@ -125,6 +128,10 @@ fn vehicle_files() {
     };
     // the shipped files load and build
     for (file, text) in &corpus {
+        if text.contains("/shared/reference/") && !root().join("../shared/reference").exists() {
+            eprintln!("{file}: skipped, it reads ../shared/reference (not beside this checkout)");
+            continue;
+        }
         let p = scratch_file(file, text.as_bytes());
         let def = VehicleFile::load(&p).unwrap_or_else(|e| panic!("{file}: {e}"));
         built(&def, &p).unwrap_or_else(|e| panic!("{file}: {e}"));
