@@ -562,6 +562,29 @@ pub struct StabilityArgs {
         allow_hyphen_values = true
     )]
     pub deceleration: Option<Measure>,
+    /// With `--nonlinear`: trace the bifurcation diagram by stepped continuation instead of a
+    /// decelerating run, every STEP between the lowest and the highest listed speed (km/h or
+    /// mph unless suffixed). Down branch: a hunting limit cycle built at the highest speed
+    /// (every wheelset displaced 5 mm), then `--dwell` seconds per speed stepping down, each
+    /// from the last state. Up branch: each speed from the car at rest with its leading
+    /// wheelset displaced 0.1 mm, in parallel on all cores. Each wheelset's amplitude is half
+    /// its peak-to-peak lateral displacement over the last 2 s of a dwell; the nonlinear
+    /// critical speed is the lowest speed of the down branch before its amplitude falls below
+    /// a tenth of the branch's largest. Writes bifurcation.csv, bifurcation.json and the
+    /// diagram bifurcation.png/svg with the linear and nonlinear critical speeds marked.
+    #[arg(
+        long,
+        value_name = "STEP",
+        requires = "nonlinear",
+        conflicts_with = "deceleration"
+    )]
+    pub speed_step: Option<Measure>,
+    /// Seconds at each speed of the continuation (`--speed-step`); default 10 (DYTSI's).
+    #[arg(long, value_name = "T", requires = "speed_step")]
+    pub dwell: Option<f64>,
+    /// Which branches of the continuation to trace (`--speed-step`).
+    #[arg(long, value_enum, default_value = "both", requires = "speed_step")]
+    pub branches: BranchesArg,
     /// Table formats (`--format`).
     #[command(flatten)]
     pub format: FormatArgs,
@@ -569,6 +592,17 @@ pub struct StabilityArgs {
     /// `dycurv run --set`.
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = crate::simulation::overrides::parse_override)]
     pub set: Vec<crate::simulation::overrides::Override>,
+}
+
+/// The branches of `dycurv stability --nonlinear --speed-step`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BranchesArg {
+    /// Both: the up branch, then the down branch.
+    Both,
+    /// From the centred car at each speed.
+    Up,
+    /// From a limit cycle at the highest speed, stepping down.
+    Down,
 }
 
 /// Arguments of `dycurv expand`: a vehicle file as the flat topology the program builds.

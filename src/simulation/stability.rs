@@ -52,6 +52,8 @@ use std::path::Path;
 use std::sync::Arc;
 
 mod branches;
+pub mod continuation;
+pub mod diagram;
 pub use branches::{follow_branches, BranchLink, MAC_THRESHOLD};
 
 /// Lowest damped frequency of a mode counted as oscillatory (Hz).
@@ -796,7 +798,8 @@ pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
     }
     speeds.sort_by(|a, b| a.total_cmp(b));
     // the nonlinear run's arguments, checked before the output folder is opened
-    let deceleration = if args.nonlinear {
+    let continuation = diagram::plan(args, &speeds, units)?;
+    let deceleration = if args.nonlinear && continuation.is_none() {
         Some(nonlinear_arguments(args, &speeds, units)?)
     } else {
         None
@@ -812,7 +815,7 @@ pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
             args.centre_plate == CentrePlateLinear::Sliding,
             &args.set,
         )?;
-        if deceleration.is_some() && args.centre_plate == CentrePlateLinear::Sliding {
+        if args.nonlinear && args.centre_plate == CentrePlateLinear::Sliding {
             tangent_vehicle(
                 &args.model,
                 SpeedProfile::Constant(v),
@@ -830,15 +833,22 @@ pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
     dir.set_metadata("model", args.model.display().to_string());
     super::overrides::record(&mut dir, &args.set);
     dir.set_metadata("units", units.name());
-    let result = stability_into(&mut dir, args, units, &speeds, deceleration);
+    let result = stability_into(
+        &mut dir,
+        args,
+        units,
+        &speeds,
+        deceleration,
+        continuation.as_ref(),
+    );
     let p = crate::commands::close_dir(dir, result)?;
     println!("\nresults in {}", p.display());
     Ok(())
 }
 
 /// The analyses of `dycurv stability` into the open folder `dir`: the linear results are
-/// written as soon as they are known, before the nonlinear run (`deceleration`, m/s^2, if
-/// asked for); a solver failure keeps what was written and what the failing part produced
+/// written as soon as they are known, before the nonlinear run (`deceleration`, m/s^2, or
+/// the stepped `continuation`, if asked for); a solver failure keeps what was written and what the failing part produced
 /// up to it, and is returned (the caller marks the folder `INCOMPLETE` with it).
 fn stability_into(
     dir: &mut RunDir,
@@ -846,6 +856,7 @@ fn stability_into(
     units: UnitSystem,
     speeds: &[f64],
     deceleration: Option<f64>,
+    continuation: Option<&diagram::ContinuationPlan>,
 ) -> Result<(), CliError> {
     let vu = units.unit(Quantity::VehicleSpeed);
     let mut results = Vec::with_capacity(speeds.len());
@@ -868,6 +879,9 @@ fn stability_into(
     };
     if let Some((_, e)) = linear_failure {
         return Err(e);
+    }
+    if let Some(plan) = continuation {
+        return diagram::run(dir, args, units, plan, v_crit);
     }
     let Some(decel) = deceleration else {
         return Ok(());
