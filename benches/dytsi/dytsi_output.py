@@ -1,17 +1,20 @@
 """Readers of DYTSI's output files (output.dat, Jacobians/jac-K.dat) for compare.py."""
+import re
 
 WHEELSETS = [
-    ("ws1", "Leading Bogie - Leading Wheelset[ID 3]"),
-    ("ws2", "Leading Bogie - Trailing Wheelset[ID 4]"),
-    ("ws3", "Trailing Bogie - Leading Wheelset[ID 5]"),
-    ("ws4", "Trailing Bogie - Trailing Wheelset[ID 6]"),
+    ("ws1", "Leading Bogie - Leading Wheelset"),
+    ("ws2", "Leading Bogie - Trailing Wheelset"),
+    ("ws3", "Trailing Bogie - Leading Wheelset"),
+    ("ws4", "Trailing Bogie - Trailing Wheelset"),
 ]
 
 
 def read(path):
-    """The columns of a DYTSI output.dat by name: {name: [values]}."""
+    """The columns of a DYTSI output.dat by name, {name: [values]}, with the component ids
+    DYTSI numbers on through the tests of one input (`[ID 7]`) left out of the names."""
     with open(path) as f:
-        header = [h.strip('"') for h in f.readline().rstrip("\n").rstrip("\t").split("\t")]
+        header = [re.sub(r"\[ID \d+\]", "", h.strip('"'))
+                  for h in f.readline().rstrip("\n").rstrip("\t").split("\t")]
         cols = {h: [] for h in header}
         for line in f:
             parts = line.rstrip("\n").rstrip("\t").split("\t")

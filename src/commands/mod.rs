@@ -585,6 +585,10 @@ pub struct StabilityArgs {
     /// Which branches of the continuation to trace (`--speed-step`).
     #[arg(long, value_enum, default_value = "both", requires = "speed_step")]
     pub branches: BranchesArg,
+    /// Also write each speed's linearised system matrix `A = df/dx` (SI, states named as in
+    /// the results) as `system_matrix_K.csv`, for comparing with another program's Jacobian.
+    #[arg(long)]
+    pub write_matrix: bool,
     /// Table formats (`--format`).
     #[command(flatten)]
     pub format: FormatArgs,

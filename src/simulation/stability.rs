@@ -86,6 +86,9 @@ pub struct SpeedModes {
     /// Number of generalised coordinates: the first `nq` components of each mode's
     /// [`Mode::vector`] are the position-like ones (compared by [`follow_branches`]).
     pub nq: usize,
+    /// The system matrix `A = df/dx` the modes are of, and the names of its states (rows
+    /// and columns), for `--write-matrix`; `None` where not kept.
+    pub system_matrix: Option<(Vec<String>, faer::Mat<f64>)>,
 }
 
 impl SpeedModes {
@@ -643,6 +646,9 @@ pub fn modes_at(
     let options = Options {
         t_end: SETTLE_TIME,
         rtol: 1e-6,
+        // BDF order 2 (A-stable): a lightly damped stiff mode (a wheelset's bounce on elastic
+        // contacts) is not excited by the integrator before the linearisation
+        max_order: Some(2),
         output_interval: Some(SETTLE_TIME),
         max_steps: 2_000_000,
         ..Options::default()
@@ -667,10 +673,12 @@ pub fn modes_at(
             "linearisation at {speed} m/s gave a non-finite eigenvalue"
         )));
     }
+    let names = sys.model().state_names()[..n].to_vec();
     Ok(SpeedModes {
         speed,
         modes: lin.modes,
         nq: lin.nq,
+        system_matrix: Some((names, lin.a)),
     })
 }
 
@@ -875,6 +883,9 @@ fn stability_into(
     let v_crit = if results.is_empty() {
         None
     } else {
+        if args.write_matrix {
+            write_matrices(dir, units, &results)?;
+        }
         write_linear(dir, args, units, speeds, &results, linear_failure.as_ref())?
     };
     if let Some((_, e)) = linear_failure {
@@ -901,6 +912,45 @@ fn stability_into(
         Some(f) => Err(f.error),
         None => Ok(()),
     }
+}
+
+/// Writes each speed's system matrix `A = df/dx` (SI, the states as the model names them) as
+/// `system_matrix_K.csv`, K = 1, 2, ... in the order of the speeds: a header row of state
+/// names, then one row per state, for comparing the linearisation with another program's.
+fn write_matrices(
+    dir: &mut RunDir,
+    units: UnitSystem,
+    results: &[SpeedModes],
+) -> Result<(), CliError> {
+    let vu = units.unit(Quantity::VehicleSpeed);
+    for (k, r) in results.iter().enumerate() {
+        let Some((names, a)) = &r.system_matrix else {
+            continue;
+        };
+        let mut text = String::from("state");
+        for n in names {
+            text.push(',');
+            text.push_str(n);
+        }
+        text.push('\n');
+        for (i, n) in names.iter().enumerate() {
+            text.push_str(n);
+            for j in 0..a.ncols() {
+                text.push_str(&format!(",{:e}", a[(i, j)]));
+            }
+            text.push('\n');
+        }
+        dir.write_bytes(
+            &format!("system_matrix_{}.csv", k + 1),
+            &format!(
+                "system matrix A = df/dx at {:.3} {} (SI; row i, column j: d f_i / d x_j)",
+                r.speed / vu.factor_to_si,
+                vu.label
+            ),
+            text.as_bytes(),
+        )?;
+    }
+    Ok(())
 }
 
 /// Writes and prints the linear results (`stability.csv`, `stability.json`, the damping and
@@ -1542,6 +1592,7 @@ mod tests {
                     mode(fb, [0.0, 1.0], [va[1], va[0]]),
                 ],
                 nq: 2,
+                system_matrix: None,
             })
             .collect();
         // over all components A would continue as B

@@ -29,6 +29,9 @@
 //!   table's `N0`, `delta` and `r` at `y`);
 //! - one contact point per wheel: the flange contact is the table's row past the angle jump,
 //!   not a second patch;
+//! - the contact point is the table's (lateral distance, rolling radius) turned with the
+//!   wheelset's roll (it stays on the same wheel circle, so that the roll, like the height,
+//!   leaves the rolling radius the undeformed wheel's);
 //! - the ellipse scales as `(N / N0)^{1/3}` with the table's Kalker coefficients at `y`:
 //!   `f33 = G a b C11`, `f11 = G a b C22`, `f12 = G (a b)^{3/2} C23`, `f22 = 0`;
 //! - the gap's partials in `e` are central differences over 1e-7 m (they enter only the
@@ -160,12 +163,18 @@ impl ElasticGeometry for RsgeoGeometry {
         };
         let dp = 1e-7;
         let dgap_dphi = (Self::gap(&row, s, phi + dp) - Self::gap(&row, s, phi - dp)) / (2.0 * dp);
+        // the table's contact point (lateral distance, rolling radius) turned with the
+        // wheelset's roll: it stays on the same wheel circle, so that the roll does not
+        // change the rolling radius (the radius is the undeformed wheel's, as DYTSI's, and as
+        // a change of height leaves it too), and its lateral place is DYTSI's `a_w + r phi`
+        let (sp, cp) = phi.sin_cos();
+        let (aw, r) = (s * row.lateral_distance, row.rolling_radius);
         Ok(GapPoint {
             gap,
             dgap_de,
             dgap_dphi,
-            y: s * row.lateral_distance,
-            z: -row.rolling_radius,
+            y: aw * cp + r * sp,
+            z: aw * sp - r * cp,
             delta: row.contact_angle,
             r: row.rolling_radius,
             curvatures: None,
