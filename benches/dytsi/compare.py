@@ -218,6 +218,14 @@ def main():
     if vd and vy:
         lines.append("| linear critical speed (m/s) | %.2f | %.2f | %+.2f %% | 0.5 %% |" % (vd, vy, pct(vy, vd)))
         lines.append("| its frequency (Hz) | %.3f | %.3f | %+.2f %% | 0.5 %% |" % (fd, fy, pct(fy, fd)))
+    corrected = os.path.join(os.path.dirname(d_runs.rstrip("/")), "dytsi-corrected")
+    if os.path.exists(os.path.join(corrected, "Output/linear/output.dat")):
+        vc, fc = dytsi_linear(corrected, tool)
+        res["linear"].update({"dytsi_corrected_m_per_s": vc, "dytsi_corrected_hz": fc})
+        if vc and vy:
+            lines.append("| linear critical speed, DYTSI with its three unphysical terms corrected "
+                         "(benches/dytsi/README.md) (m/s) | %.2f | %.2f | %+.2f %% | 0.5 %% |" % (vc, vy, pct(vy, vc)))
+            lines.append("| its frequency (Hz) | %.3f | %.3f | %+.2f %% | 0.5 %% |" % (fc, fy, pct(fy, fc)))
     nl = nonlinear(d_runs, y_runs)
     res["nonlinear"] = nl
     if nl["dytsi_critical_m_per_s"] and nl["dycurv_critical_m_per_s"]:

@@ -28,7 +28,12 @@ def body(tag, values, ws=False):
         tag, "".join("<%s>%r</%s>" % (n, float(values.get(n, 0.0)), n) for n in names), tag)
 
 
-def starting(kind, ll_y=0.0, tl_y=0.0):
+def starting(kind, ll_y=0.0, tl_y=0.0, all_wheelsets=False):
+    """Starting values: the car centred, LL displaced `ll_y` and TL `tl_y` (m), or with
+    `all_wheelsets` every wheelset displaced `ll_y`."""
+    lt_y = tt_y = ll_y if all_wheelsets else 0.0
+    if all_wheelsets:
+        tl_y = ll_y
     attr = ' type="%s"' % kind if kind else ""
     return ("<StartingValues%s><CarBody>%s<LeadingBogieFrame>%s"
             "<LeadingWheelSet>%s</LeadingWheelSet><TrailingWheelSet>%s</TrailingWheelSet>"
@@ -36,9 +41,9 @@ def starting(kind, ll_y=0.0, tl_y=0.0):
             "<LeadingWheelSet>%s</LeadingWheelSet><TrailingWheelSet>%s</TrailingWheelSet>"
             "</TrailingBogieFrame></CarBody></StartingValues>") % (
         attr, body("CarBodyValues", {}), body("LeadingBogieFrameValues", {}),
-        body("LLWheelSetValues", {"Y": ll_y}, True), body("LTWheelSetValues", {}, True),
+        body("LLWheelSetValues", {"Y": ll_y}, True), body("LTWheelSetValues", {"Y": lt_y}, True),
         body("TrailingBogieFrameValues", {}),
-        body("TLWheelSetValues", {"Y": tl_y}, True), body("TTWheelSetValues", {}, True))
+        body("TLWheelSetValues", {"Y": tl_y}, True), body("TTWheelSetValues", {"Y": tt_y}, True))
 
 
 def solver(name, abs_tol, rel_tol, store, jac):
@@ -67,13 +72,14 @@ def transient(name, speed, t_end, ll_y, tl_y, slv, radius=1e99, cant=0.0, ramp=N
         name, slv, CAR, t_end, speed, radius, cant, curve, starting(None, ll_y, tl_y))
 
 
-def bifurcation(name, v0, v1, dv, dwell, kind, ll_y, tl_y, slv):
+def bifurcation(name, v0, v1, dv, dwell, kind, ll_y, tl_y, slv, all_wheelsets=False):
     return ("<Bifurcation TestName=\"%s\">%s<Model>\n%s\n</Model>"
             "<TSpan><StartValue>0.0</StartValue><EndValue>%r</EndValue></TSpan>"
             "<SpeedRange><StartValue>%r</StartValue><EndValue>%r</EndValue><StepSize>%r</StepSize></SpeedRange>"
             "<RadiusRange><StartValue>1e99</StartValue><EndValue>1e99</EndValue></RadiusRange>"
             "<Phi_seRange><StartValue>0.0</StartValue><EndValue>0.0</EndValue></Phi_seRange>"
-            "%s</Bifurcation>") % (name, slv, CAR, dwell, v0, v1, dv, starting(kind, ll_y, tl_y))
+            "%s</Bifurcation>") % (name, slv, CAR, dwell, v0, v1, dv,
+                                     starting(kind, ll_y, tl_y, all_wheelsets))
 
 
 # The cases (see benches/dytsi/README.md for why each is set as it is).
@@ -95,9 +101,10 @@ def cases():
         "linear": document([bifurcation("linear", 100.0, 112.0, 0.5, 2e-6, "all", 0.0, 0.0,
                                         solver("bdf", 1e-8, 1e-6, 1e-6, 1e-6))]),
         # Continuation down: a limit cycle built at 130 m/s (above the linear critical
-        # speed) from TL 8 mm, then 10 s per 1 m/s step down to 60 m/s, each from the last
-        # state.
-        "down": document([bifurcation("down", 130.0, 60.0, -1.0, 10.0, "first", 1e-4, 8e-3, bdf)]),
+        # speed) from every wheelset displaced 5 mm (as dycurv's down branch starts), then
+        # 10 s per 1 m/s step down to 20 m/s, each from the last state.
+        "down": document([bifurcation("down", 130.0, 20.0, -1.0, 10.0, "first", 5e-3, 5e-3, bdf,
+                                      all_wheelsets=True)]),
         # The shipped straight sweep: 20..160 m/s, step 1, 10 s each, every speed from LL 0.1 mm.
         "up": document([bifurcation("up", 20.0, 160.0, 1.0, 10.0, "all", 1e-4, 0.0, bdf)]),
         # The 1600 m curve with 110 mm cant at four speeds: a 20 s entry ramp, then 10 s held.

@@ -570,8 +570,9 @@ pub struct StabilityArgs {
     /// wheelset displaced 0.1 mm, in parallel on all cores. Each wheelset's amplitude is half
     /// its peak-to-peak lateral displacement over the last 2 s of a dwell; the nonlinear
     /// critical speed is the lowest speed of the down branch before its amplitude falls below
-    /// a tenth of the branch's largest. Writes bifurcation.csv, bifurcation.json and the
-    /// diagram bifurcation.png/svg with the linear and nonlinear critical speeds marked.
+    /// a tenth of the branch's largest. The linear analysis is made at every speed of the
+    /// continuation. Writes bifurcation.csv, bifurcation.json and the diagram
+    /// bifurcation.png/svg with the linear and nonlinear critical speeds marked.
     #[arg(
         long,
         value_name = "STEP",

@@ -807,6 +807,11 @@ pub fn stability_main(args: &StabilityArgs) -> Result<(), CliError> {
     speeds.sort_by(|a, b| a.total_cmp(b));
     // the nonlinear run's arguments, checked before the output folder is opened
     let continuation = diagram::plan(args, &speeds, units)?;
+    // a continuation's linear analysis is made at each of its speeds, so that the diagram's
+    // linear critical speed is resolved to its step
+    if let Some(plan) = &continuation {
+        speeds.clone_from(&plan.speeds);
+    }
     let deceleration = if args.nonlinear && continuation.is_none() {
         Some(nonlinear_arguments(args, &speeds, units)?)
     } else {

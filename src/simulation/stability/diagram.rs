@@ -66,14 +66,25 @@ pub fn plan(
         BranchesArg::Both => 2.0,
         _ => 1.0,
     };
-    let total = branches * n as f64 * dwell;
-    let how = format!("{n} speeds of {dwell} s on {branches} branch(es)");
-    crate::limits::check(crate::limits::MAX_DURATION, total, "--speed-step", &how)?;
+    // each dwell is a run of its own: its simulated time and the number of runs are limited
+    crate::limits::check(
+        crate::limits::MAX_DURATION,
+        dwell,
+        "--dwell",
+        "the simulated time of each speed",
+    )?;
+    crate::limits::check(
+        crate::limits::MAX_CASES,
+        branches * n as f64,
+        "--speed-step",
+        &format!("{n} speeds on {branches} branch(es)"),
+    )?;
+    // each dwell's samples are held only while it runs
     crate::limits::check(
         crate::limits::MAX_SAMPLES,
-        total / OUTPUT_INTERVAL,
-        "--speed-step",
-        &format!("{how}, sampled every {OUTPUT_INTERVAL} s"),
+        dwell / OUTPUT_INTERVAL,
+        "--dwell",
+        &format!("{dwell} s sampled every {OUTPUT_INTERVAL} s"),
     )?;
     Ok(Some(ContinuationPlan {
         speeds: grid,
