@@ -194,6 +194,38 @@ def curve(d_runs, y_runs):
     return rows
 
 
+def curve_lines(cv, corrected):
+    """The curve rows of the table: per speed, the leading (ws1, ws3) and trailing (ws2, ws4)
+    wheelsets' mean lateral offsets and the outer and inner wheels' mean normal forces (DYTSI
+    makes both bogies curve alike, see README item 4), and the largest single-wheelset
+    difference; the normal forces also against the corrected DYTSI where it ran."""
+    out = []
+    mean = lambda xs: sum(xs) / len(xs)
+    for v in CURVE_SPEEDS:
+        rows = [r for r in cv if r["speed"] == v]
+        for label, wss in (("leading wheelsets' (ws1, ws3)", ("ws1", "ws3")),
+                           ("trailing wheelsets' (ws2, ws4)", ("ws2", "ws4"))):
+            rs = [r for r in rows if r["wheelset"] in wss]
+            d, y = mean([r["y_dytsi"] for r in rs]) * 1e3, mean([r["y_dycurv"] for r in rs]) * 1e3
+            out.append("| 1600 m curve %d m/s: %s mean lateral offset (mm) | %.3f | %.3f | %+.1f %% | 2 %% |"
+                       % (v, label, d, y, pct(y, d)))
+        worst = max(rows, key=lambda r: abs(r["y_dycurv"] - r["y_dytsi"]))
+        out.append("| 1600 m curve %d m/s: largest single-wheelset offset difference (%s, mm) | %.3f | %.3f | %+.1f %% | |"
+                   % (v, worst["wheelset"], worst["y_dytsi"] * 1e3, worst["y_dycurv"] * 1e3,
+                      pct(worst["y_dycurv"], worst["y_dytsi"])))
+        for side, name in (("left", "outer (left)"), ("right", "inner (right)")):
+            d = mean([r["n_" + side][0] for r in rows]) / 1e3
+            y = mean([r["n_" + side][1] for r in rows]) / 1e3
+            line = "| 1600 m curve %d m/s: %s wheels' mean normal force (kN) | %.2f | %.2f | %+.2f %% | 2 %% |" % (
+                v, name, d, y, pct(y, d))
+            out.append(line)
+            if corrected:
+                rc = [r for r in corrected if r["speed"] == v]
+                c = mean([r["n_" + side][0] for r in rc]) / 1e3
+                out.append("| ... against DYTSI corrected | %.2f | %.2f | %+.2f %% | 2 %% |" % (c, y, pct(y, c)))
+    return out
+
+
 def pct(a, b):
     return 100.0 * (a - b) / abs(b) if b else float("nan")
 
@@ -239,14 +271,11 @@ def main():
                             pct(a["dycurv_m"][i], a["dytsi_m"][i])))
     cv = curve(d_runs, y_runs)
     res["curve"] = cv
-    for r in cv:
-        lines.append("| 1600 m curve %d m/s, %s lateral offset (mm) | %.3f | %.3f | %+.3f mm (%+.1f %%) | 2 %% |"
-                     % (r["speed"], r["wheelset"], r["y_dytsi"] * 1e3, r["y_dycurv"] * 1e3,
-                        (r["y_dycurv"] - r["y_dytsi"]) * 1e3, pct(r["y_dycurv"], r["y_dytsi"])))
-        for side in ("left", "right"):
-            nd, ny = r["n_" + side]
-            lines.append("| 1600 m curve %d m/s, %s %s wheel normal force (kN) | %.2f | %.2f | %+.2f %% | 2 %% |"
-                         % (r["speed"], r["wheelset"], side, nd / 1e3, ny / 1e3, pct(ny, nd)))
+    corrected_curve = None
+    if os.path.exists(os.path.join(corrected, "Output/curve-10/output.dat")):
+        corrected_curve = curve(corrected, y_runs)
+        res["curve_dytsi_corrected"] = corrected_curve
+    lines += curve_lines(cv, corrected_curve)
     costs = [("transient, 10 s", "transient", "transient"),
              ("straight-track sweep up, 20-160 m/s, 10 s each (141 runs)", "up", "up"),
              ("continuation down, 130-60 m/s, 10 s each", "down", "nonlinear")]

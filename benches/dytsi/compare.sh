@@ -69,13 +69,15 @@ done
 
 if [ -n "${DYTSI_CORRECTED:-}" ]; then
     # a DYTSI build with the three corrections of benches/dytsi/README.md: its linear
-    # critical speed, like with like
-    echo "== DYTSI corrected ($DYTSI_CORRECTED): linear"
+    # critical speed and curving loads, like with like
+    echo "== DYTSI corrected ($DYTSI_CORRECTED): linear, curve"
     mkdir -p "$out/dytsi-corrected/RSGEO/1o40"
     cp "$table" "$out/dytsi-corrected/RSGEO/1o40/RSGEO.dat"
-    cp "$out/dytsi/linear.xml" "$out/dytsi-corrected/"
-    rm -rf "$out/dytsi-corrected/Output/linear"
-    (cd "$out/dytsi-corrected" && sh -c "yes y | '$DYTSI_CORRECTED' -T -nt linear.xml > linear.log 2>&1")
+    for case in linear curve; do
+        cp "$out/dytsi/$case.xml" "$out/dytsi-corrected/"
+        rm -rf "$out/dytsi-corrected/Output/$case" "$out/dytsi-corrected/Output/$case"-*
+        (cd "$out/dytsi-corrected" && sh -c "yes y | '$DYTSI_CORRECTED' -T -nt $case.xml > $case.log 2>&1")
+    done
 fi
 
 echo "== dycurv"

@@ -1574,6 +1574,57 @@ mod tests {
         assert!(links[2][0].mac.is_none());
     }
 
+    /// The crossing is interpolated along the crossing mode's own branch: below it a lightly
+    /// damped stable mode (a wheelset's bounce on its contact, damping ratio 2e-5) is the
+    /// least damped of all, and interpolating the smallest damping ratio of each speed would
+    /// put the crossing at 10.02 instead of the hunting mode's 15.
+    #[test]
+    fn critical_speed_follows_the_crossing_modes_branch() {
+        let mode = |zeta: f64, f_hz: f64, v: Vec<c64>| {
+            let w = 2.0 * std::f64::consts::PI * f_hz;
+            let wn = w / (1.0 - zeta * zeta).sqrt();
+            Mode {
+                re: -zeta * wn,
+                im: w,
+                frequency_hz: f_hz,
+                damping_ratio: zeta,
+                dominant: Vec::new(),
+                vector: v,
+            }
+        };
+        let bounce = cv(&[(1.0, 0.0), (0.0, 0.0)]);
+        let hunting = cv(&[(0.0, 0.0), (1.0, 0.0)]);
+        let results: Vec<SpeedModes> = [(10.0, 0.01), (20.0, -0.01)]
+            .iter()
+            .map(|&(v, z)| SpeedModes {
+                speed: v,
+                modes: vec![
+                    mode(2e-5, 266.0, bounce.clone()),
+                    mode(z, 4.7, hunting.clone()),
+                ],
+                nq: 2,
+                system_matrix: None,
+            })
+            .collect();
+        let (v, m) = branch_crossing(&results).unwrap();
+        assert!((v - 15.0).abs() < 1e-9, "{v}");
+        assert_eq!(m.frequency_hz, 4.7);
+        // the old rule, for the record
+        let least: Vec<(f64, f64)> = results
+            .iter()
+            .map(|r| (r.speed, least_stable(&r.modes).unwrap().damping_ratio))
+            .collect();
+        assert!(critical_speed(&least).unwrap() < 10.1);
+        // unstable at the lowest speed: no bracketed crossing
+        let unstable = [SpeedModes {
+            speed: 5.0,
+            modes: vec![mode(-0.02, 4.7, hunting.clone())],
+            nq: 2,
+            system_matrix: None,
+        }];
+        assert!(branch_crossing(&unstable).is_none());
+    }
+
     /// `shown_branches` compares the generalised coordinates only: here the modes' positions
     /// are orthogonal and constant, their velocity-like parts swap between the speeds, so
     /// that over all components each mode would resemble the other one of the next speed.

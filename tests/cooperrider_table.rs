@@ -1,0 +1,123 @@
+//! `models/cooperrider-dytsi-table.ron`: DYTSI's Cooperrider car on DYTSI's own contact table
+//! (`../shared/reference/peers/dytsi/RSGEO.dat`, read, not copied), solving DYTSI's contact
+//! equations. Its figures are held against those of the DYTSI peer measured by
+//! `benches/dytsi/compare.sh` (README, "Side by side with DYTSI"). Every test is skipped,
+//! saying so, where the peer's reference folder is not beside the checkout.
+
+mod common;
+
+use common::{dycurv, scratch, text};
+use dycurv::commands::CentrePlateArg;
+use dycurv::simulation::steady::{solve_case, SteadyCase, SteadySolution};
+use dycurv_rail::track::{BankAxis, Hand};
+use std::path::Path;
+
+const MODEL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/models/cooperrider-dytsi-table.ron"
+);
+const TABLE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/reference/peers/dytsi/RSGEO.dat"
+);
+
+/// Whether the DYTSI peer's table is there (else the test says why it is skipped).
+fn table_present(test: &str) -> bool {
+    let ok = Path::new(TABLE).exists();
+    if !ok {
+        eprintln!("{test}: skipped, no DYTSI table at {TABLE}");
+    }
+    ok
+}
+
+fn channel(s: &SteadySolution, name: &str) -> f64 {
+    let i = s
+        .channel_names
+        .iter()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no channel {name}"));
+    s.channels[i]
+}
+
+/// The car builds from its file, and at rest every wheel's load is the table's static load
+/// within 0.1 %: the vertical force on each wheel, `N cos(delta) + F_y sin(delta)` (the
+/// spin-creep force in the contact plane has a vertical share of 22 N), equals the car's
+/// weight share, 66 602.3 N with DYTSI's masses and g = 9.81, to 1e-4, and the table's own
+/// `N0 cos(delta)` at y = 0 (MODEL.md section 3: N0 = 66 661.2 N, delta = 0.014223 rad),
+/// 66 654.5 N, within 0.1 % (it is 0.08 % above: the table was computed for a slightly
+/// heavier wheel than MODEL.md's masses give). The normal force itself is printed.
+#[test]
+fn static_wheel_loads_are_the_tables() {
+    if !table_present("static_wheel_loads_are_the_tables") {
+        return;
+    }
+    let case = SteadyCase {
+        radius: 1.0e6,
+        hand: Hand::Right,
+        speed: 1.0,
+        superelevation: 0.0,
+        bank_axis: BankAxis::CentreLine,
+        centre_plate: CentrePlateArg::Zero,
+        overrides: vec![],
+    };
+    let s = solve_case(Path::new(MODEL), &case).expect("the car's static equilibrium");
+    let table = 66661.2 * 0.014223f64.cos();
+    let share = (44388.0 + 2.0 * 2918.9 + 4.0 * 1022.0) * 9.81 / 8.0;
+    for ws in ["ws1", "ws2", "ws3", "ws4"] {
+        for side in ["left", "right"] {
+            let q = channel(&s, &format!("{ws}.contact.{side}.vertical_force"));
+            let n = channel(&s, &format!("{ws}.contact.{side}.normal_tread"));
+            eprintln!(
+                "{ws} {side}: wheel load {q:.1} N ({:+.4} % of the table's, {:+.4} % of the weight share), normal force {n:.1} N",
+                100.0 * (q / table - 1.0),
+                100.0 * (q / share - 1.0)
+            );
+            assert!(
+                (q / table - 1.0).abs() < 1e-3,
+                "{ws} {side}: {q} N vs {table} N"
+            );
+            assert!(
+                (q / share - 1.0).abs() < 1e-4,
+                "{ws} {side}: {q} N vs {share} N"
+            );
+        }
+    }
+}
+
+/// The linear critical speed stays where the comparison with DYTSI found it
+/// (`benches/dytsi/compare.sh`, 2026-12-22): dycurv 109.39 m/s at 4.708 Hz, against DYTSI's
+/// own Jacobian 108.99 m/s at 4.694 Hz (+0.36 %), and against DYTSI with its gyroscopic,
+/// pitch-inertia and roll-lever terms corrected 109.36 m/s at 4.706 Hz (+0.03 %). Asserted:
+/// within 0.1 % of 109.39 m/s, and within the 0.5 % of DYTSI's 108.99 m/s.
+#[test]
+fn linear_critical_speed_stays_where_the_dytsi_comparison_found_it() {
+    if !table_present("linear_critical_speed_stays_where_the_dytsi_comparison_found_it") {
+        return;
+    }
+    let out = scratch("linear");
+    let o = dycurv(&[
+        "stability",
+        MODEL,
+        "--speeds",
+        "108.5,109,109.5,110m/s",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("stability.json")).unwrap())
+            .unwrap();
+    let v = json["critical_speed_m_per_s"].as_f64().expect("a crossing");
+    let f = json["critical_mode"]["frequency_hz"].as_f64().unwrap();
+    eprintln!("linear critical speed {v:.3} m/s at {f:.4} Hz");
+    assert!((v / 109.39 - 1.0).abs() < 1e-3, "{v} m/s");
+    assert!(
+        (v / 108.99 - 1.0).abs() < 5e-3,
+        "{v} m/s against DYTSI's 108.99"
+    );
+    assert!(
+        (f / 4.694 - 1.0).abs() < 5e-3,
+        "{f} Hz against DYTSI's 4.694"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
