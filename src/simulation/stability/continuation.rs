@@ -226,13 +226,13 @@ pub fn down_branch(
         failure: None,
     };
     // the speed, final state and spin layout of the last dwell
-    let mut last: Option<(f64, Vec<f64>, Vec<(usize, f64)>)> = None;
+    let mut last: Option<(f64, Vec<f64>, Layout)> = None;
     let start = |_k: usize| DOWN_START_OFFSET;
     for &v in &order {
-        let x0 = last.take().map(|(v_prev, mut x, spin)| {
+        let x0 = last.take().map(|(v_prev, mut x, layout)| {
             // keep each wheelset's spin perturbation: move its spin rate by the change of
             // the rolling rate
-            for (i, r) in spin {
+            for (i, r) in layout.spin {
                 x[i] += (v - v_prev) / r;
             }
             x
@@ -241,7 +241,7 @@ pub fn down_branch(
             Ok((p, x, layout)) => {
                 progress(BranchKind::Down, &p);
                 branch.points.push(p);
-                last = Some((v, x, layout.spin));
+                last = Some((v, x, layout));
             }
             Err(e) => {
                 branch.failure = Some((v, e));
