@@ -121,3 +121,64 @@ fn linear_critical_speed_stays_where_the_dytsi_comparison_found_it() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// DYTSI's transient example (`models/scenarios/dytsi-transient-40ms.ron`: 40 m/s, LL 0.1 mm
+/// and TL 8 mm): the trailing bogie's leading wheelset (ws3) follows DYTSI's history within
+/// the 2 % of the largest amplitude (8 mm). The samples are DYTSI's own output of the
+/// comparison (`benches/dytsi/compare.sh`, DYTSI 8c3d600, `sdirkNT1`, abs 1e-8), where the
+/// largest difference over the 10 s was 0.038 mm (0.48 %).
+#[test]
+fn the_transient_follows_dytsis() {
+    if !table_present("the_transient_follows_dytsis") {
+        return;
+    }
+    let out = scratch("transient");
+    let o = dycurv(&[
+        "run",
+        MODEL,
+        "--scenario",
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/models/scenarios/dytsi-transient-40ms.ron"
+        ),
+        "--set",
+        "scenario.rtol=1e-8",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let mut r = csv::Reader::from_path(out.join("history.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|x| x == n).unwrap();
+    let (it, iy) = (col("t [s]"), col("ws3.y [mm]"));
+    let rows: Vec<(f64, f64)> = r
+        .records()
+        .map(|x| {
+            let x = x.unwrap();
+            (x[it].parse().unwrap(), x[iy].parse().unwrap())
+        })
+        .collect();
+    let at = |t: f64| {
+        let k = rows.partition_point(|p| p.0 < t).clamp(1, rows.len() - 1);
+        let ((t0, y0), (t1, y1)) = (rows[k - 1], rows[k]);
+        y0 + (y1 - y0) * (t - t0) / (t1 - t0)
+    };
+    // (t [s], DYTSI's ws3 lateral displacement [mm])
+    let dytsi = [
+        (0.250_053_5, -2.071_571),
+        (0.500_044_1, 1.526_421),
+        (1.000_059_8, 0.156_925),
+        (1.500_010_5, -0.465_464),
+        (2.000_018_4, -0.539_939),
+        (3.000_041_7, -0.214_205),
+    ];
+    for (t, y) in dytsi {
+        let ours = at(t);
+        eprintln!("t = {t:.3} s: dycurv {ours:.4} mm, DYTSI {y:.4} mm");
+        assert!(
+            (ours - y).abs() < 0.02 * 8.0,
+            "t = {t} s: {ours} mm vs DYTSI's {y} mm"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -512,3 +512,34 @@ fn a_run_stopped_by_its_work_limit_reports_time_mode_and_stiffest_state() {
     assert!(data.state_names.contains(&s.state), "{}", s.state);
     assert!(s.magnitude > 0.0 && s.magnitude.is_finite());
 }
+
+/// A scenario's `initial_lateral` naming a wheelset the vehicle does not have is a named
+/// error of the scenario's field, listing the vehicle's wheelsets, before any output exists; a
+/// non-finite displacement is refused naming the field too.
+#[test]
+fn initial_displacements_of_unknown_wheelsets_are_named_errors() {
+    let scn = scenario_variant(
+        "hostile-initial-unknown",
+        &[(
+            "steady_window: 0.5,",
+            "steady_window: 0.5,\n    initial_lateral: {\"ws9\": 0.01},",
+        )],
+    );
+    refused(
+        "initial-unknown",
+        &["run", MODEL, "--scenario", scn.to_str().unwrap()],
+        &["initial_lateral.ws9", "ws1, ws2, ws3, ws4"],
+    );
+    let scn = scenario_variant(
+        "hostile-initial-nan",
+        &[(
+            "steady_window: 0.5,",
+            "steady_window: 0.5,\n    initial_lateral: {\"ws1\": NaN},",
+        )],
+    );
+    refused(
+        "initial-nan",
+        &["run", MODEL, "--scenario", scn.to_str().unwrap()],
+        &["initial_lateral.ws1"],
+    );
+}
