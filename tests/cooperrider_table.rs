@@ -182,3 +182,73 @@ fn the_transient_follows_dytsis() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `dycurv stability --nonlinear --speed-step` traces the down branch of the hunting limit
+/// cycle from 130 m/s the way DYTSI's bifurcation driver does (10 s per speed, each from the
+/// last state, the start every wheelset at 5 mm): at 125 and 120 m/s each wheelset's
+/// amplitude is within 5 % of DYTSI's on the same continuation (`benches/dytsi/compare.sh`;
+/// measured there: -3.7 to -1.0 %), and the files of the diagram are written.
+#[test]
+fn the_continuation_follows_dytsis_limit_cycle() {
+    if !table_present("the_continuation_follows_dytsis_limit_cycle") {
+        return;
+    }
+    let out = scratch("continuation");
+    let o = dycurv(&[
+        "stability",
+        MODEL,
+        "--speeds",
+        "120,130m/s",
+        "--nonlinear",
+        "--speed-step",
+        "5m/s",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    for f in [
+        "bifurcation.csv",
+        "bifurcation.json",
+        "bifurcation.png",
+        "bifurcation.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bifurcation.json")).unwrap())
+            .unwrap();
+    let down = json["branches"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["branch"] == "down")
+        .expect("a down branch");
+    // DYTSI's amplitudes (m) of ws1..ws4 over the last 2 s of the dwell
+    let dytsi = [
+        (125.0, [4.005e-3, 3.892e-3, 4.674e-3, 4.753e-3]),
+        (120.0, [4.207e-3, 4.078e-3, 4.749e-3, 4.768e-3]),
+    ];
+    for (v, a) in dytsi {
+        let p = down["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| (p["speed_m_per_s"].as_f64().unwrap() - v).abs() < 1e-9)
+            .unwrap_or_else(|| panic!("no point at {v} m/s"));
+        for (k, d) in a.iter().enumerate() {
+            let y = p["amplitudes_m"][k].as_f64().unwrap();
+            eprintln!(
+                "{v} m/s ws{}: {:.3} mm, DYTSI {:.3} mm",
+                k + 1,
+                y * 1e3,
+                d * 1e3
+            );
+            assert!(
+                (y / d - 1.0).abs() < 0.05,
+                "{v} m/s ws{}: {y} vs {d}",
+                k + 1
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -41,6 +41,12 @@ use std::time::Instant;
 /// Commands of the program that this test does not run, each with the test that runs it
 /// (`file::function`) and why it is not run here: (command as written, test, why).
 const COVERED: &[(&str, &str, &str)] = &[(
+    "dycurv stability models/cooperrider-dytsi-table.ron --speeds 20,130m/s --nonlinear --speed-step 1m/s --out out/bifurcation",
+    "tests/cooperrider_table.rs::the_continuation_follows_dytsis_limit_cycle",
+    "needs the DYTSI peer's contact table beside the checkout (../shared) and runs 111 speeds \
+     of 10 s on each branch (about 40 s); the test runs the same continuation from 130 to 120 m/s \
+     and checks its limit cycle against DYTSI's",
+), (
     "dycurv compare models/conventional-new-aar.ron --scenario models/scenarios/curve-entry-10deg.ron --out out/compare",
     "tests/compare.rs::cli_writes_compare_csv_with_the_issue_columns_and_sensible_rows",
     "seven solver runs of the 9 s entry (RK4 at 0.31 ms among them), about 2.5 s; the test runs \
