@@ -2,9 +2,9 @@
 //! (`/work/shared/reference/peers/dytsi/MODEL.md`) as a topology file: it builds, and its
 //! static wheel loads are the weight shares.
 
-use dycurv::commands::CentrePlateArg;
-use dycurv::simulation::steady::{solve_case, SteadyCase, SteadySolution};
-use dycurv_rail::track::{BankAxis, Hand};
+mod common;
+
+use dycurv::simulation::steady::{solve_case, SteadySolution};
 use std::path::Path;
 
 const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/cooperrider-dytsi.ron");
@@ -31,15 +31,7 @@ fn channel(s: &SteadySolution, name: &str) -> f64 {
 
 /// The car's static equilibrium on (practically) straight track, from the file.
 fn static_state() -> SteadySolution {
-    let case = SteadyCase {
-        radius: 1.0e6,
-        hand: Hand::Right,
-        speed: 1.0,
-        superelevation: 0.0,
-        bank_axis: BankAxis::CentreLine,
-        centre_plate: CentrePlateArg::Zero,
-        overrides: vec![],
-    };
+    let case = common::at_rest_case();
     solve_case(Path::new(MODEL), &case).expect("the car's static equilibrium")
 }
 

@@ -7,9 +7,7 @@
 mod common;
 
 use common::{dycurv, scratch, text};
-use dycurv::commands::CentrePlateArg;
-use dycurv::simulation::steady::{solve_case, SteadyCase, SteadySolution};
-use dycurv_rail::track::{BankAxis, Hand};
+use dycurv::simulation::steady::{solve_case, SteadySolution};
 use std::path::Path;
 
 const MODEL: &str = concat!(
@@ -51,15 +49,7 @@ fn static_wheel_loads_are_the_tables() {
     if !table_present("static_wheel_loads_are_the_tables") {
         return;
     }
-    let case = SteadyCase {
-        radius: 1.0e6,
-        hand: Hand::Right,
-        speed: 1.0,
-        superelevation: 0.0,
-        bank_axis: BankAxis::CentreLine,
-        centre_plate: CentrePlateArg::Zero,
-        overrides: vec![],
-    };
+    let case = common::at_rest_case();
     let s = solve_case(Path::new(MODEL), &case).expect("the car's static equilibrium");
     let table = 66661.2 * 0.014223f64.cos();
     let share = (44388.0 + 2.0 * 2918.9 + 4.0 * 1022.0) * 9.81 / 8.0;

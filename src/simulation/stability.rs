@@ -432,17 +432,7 @@ pub fn nonlinear_run(
                 (model, x)
             }
         };
-        let options = Options {
-            t_end,
-            rtol: 1e-5,
-            output_interval: Some(NONLINEAR_OUTPUT_INTERVAL),
-            max_steps: 20_000_000,
-            max_steps_per_second: Some(crate::limits::steps_per_second()),
-            step_rate_grace: crate::limits::STEP_RATE_GRACE,
-            chatter_window: 0.01,
-            chatter_max_events: 40,
-            ..Options::default()
-        };
+        let options = time_domain_options(t_end, 1e-5, NONLINEAR_OUTPUT_INTERVAL, None);
         let (sys, r) = cvode_run(model, &x0, options, "initial modes")?;
         let names = sys.model().state_names().to_vec();
         Ok::<_, CliError>((r, iy, names))
@@ -568,6 +558,29 @@ pub fn nonlinear_run(
         &speed2,
     );
     Ok(outcome)
+}
+
+/// The CVODE options of the time-domain stability runs (the decelerating run, the
+/// continuation's dwells): `t_end`, `rtol`, samples every `output_interval`, the BDF order
+/// limit `max_order`, the program's step-rate limit and the chatter guard.
+fn time_domain_options(
+    t_end: f64,
+    rtol: f64,
+    output_interval: f64,
+    max_order: Option<usize>,
+) -> Options {
+    Options {
+        t_end,
+        rtol,
+        max_order,
+        output_interval: Some(output_interval),
+        max_steps: 20_000_000,
+        max_steps_per_second: Some(crate::limits::steps_per_second()),
+        step_rate_grace: crate::limits::STEP_RATE_GRACE,
+        chatter_window: 0.01,
+        chatter_max_events: 40,
+        ..Options::default()
+    }
 }
 
 /// `model` in ODE form with a dense Jacobian, its modes initialised at `x0` (an error reads

@@ -145,3 +145,17 @@ pub fn model_variant(model: &str, name: &str, edits: &[(&str, &str)]) -> std::pa
     std::fs::write(&path, text).expect("variant file");
     path
 }
+
+/// A steady case that is the car at rest on practically straight track (radius 1e6 m,
+/// 1 m/s, no superelevation, no centre-plate torque).
+pub fn at_rest_case() -> dycurv::simulation::steady::SteadyCase {
+    dycurv::simulation::steady::SteadyCase {
+        radius: 1.0e6,
+        hand: dycurv_rail::track::Hand::Right,
+        speed: 1.0,
+        superelevation: 0.0,
+        bank_axis: dycurv_rail::track::BankAxis::CentreLine,
+        centre_plate: dycurv::commands::CentrePlateArg::Zero,
+        overrides: vec![],
+    }
+}

@@ -22,7 +22,7 @@
 //! type="first"` down, `type="all"` up), so the two programs' diagrams compare point by point
 //! with the same dwell and step.
 
-use super::{cvode_run, tangent_vehicle, Options, START_STATION};
+use super::{cvode_run, tangent_vehicle, time_domain_options, START_STATION};
 use crate::error::CliError;
 use crate::simulation::overrides::Override;
 use dycurv_multibody::assembly::JacobianMode;
@@ -175,21 +175,10 @@ fn dwell_at(
             (sys.into_model(), x)
         }
     };
-    let options = Options {
-        t_end: dwell,
-        rtol: RTOL,
-        // BDF order 2, the highest A-stable one: the wheelsets' bounce on the elastic
-        // contact (some 270 Hz) is damped only by the creep (damping ratio 2e-5), and orders
-        // 3 to 5 amplify it once the steps grow long
-        max_order: Some(2),
-        output_interval: Some(OUTPUT_INTERVAL),
-        max_steps: 20_000_000,
-        max_steps_per_second: Some(crate::limits::steps_per_second()),
-        step_rate_grace: crate::limits::STEP_RATE_GRACE,
-        chatter_window: 0.01,
-        chatter_max_events: 40,
-        ..Options::default()
-    };
+    // BDF order 2, the highest A-stable one: the wheelsets' bounce on the elastic contact
+    // (some 270 Hz) is damped only by the creep (damping ratio 2e-5), and orders 3 to 5
+    // amplify it once the steps grow long
+    let options = time_domain_options(dwell, RTOL, OUTPUT_INTERVAL, Some(2));
     let (_, r) = cvode_run(model, &x0, options, "initial modes")?;
     if let Some(e) = &r.error {
         return Err(CliError::Solver {
