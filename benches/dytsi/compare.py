@@ -244,13 +244,26 @@ def main():
     lines.append("| transient 40 m/s, TL (ws3) lateral displacement: largest difference over 10 s / "
                  "largest amplitude (%.1f mm) | | | %.2f %% (at %.2f s) | 2 %% |"
                  % (tr["largest_amplitude_m"] * 1e3, 100 * tr["fraction"], tr["at_s"]))
+    corrected = os.path.join(os.path.dirname(d_runs.rstrip("/")), "dytsi-corrected")
+    ref_c = os.path.join(corrected, "Output/transient-ref/output.dat")
+    if os.path.exists(ref_c):
+        r = dy.read(ref_c)
+        yr = r[dy.WHEELSETS[2][1] + "::Y"]
+        y = read_csv(os.path.join(y_runs, "transient/history.csv"))
+        yy = [v * 1e-3 for v in y["ws3.y"]]
+        worst = max(abs(interp(t, y["t"], yy) - v) for t, v in zip(r["Time"], yr))
+        tr["largest_difference_to_corrected_m"] = worst
+        lines.append("| ... against DYTSI corrected (its BDF at abs 1e-10) | | | %.3f %% (%.1f um) | 2 %% |"
+                     % (100 * worst / tr["largest_amplitude_m"], worst * 1e6))
+    if "dytsi_error_m" in tr and "dycurv_error_m" in tr:
+        lines.append("| transient: each program's error against its own tight-tolerance run (um) | %.1f | %.1f | | |"
+                     % (tr["dytsi_error_m"] * 1e6, tr["dycurv_error_m"] * 1e6))
     vd, fd = dytsi_linear(d_runs, tool)
     vy, fy = dycurv_linear(y_runs)
     res["linear"] = {"dytsi_m_per_s": vd, "dytsi_hz": fd, "dycurv_m_per_s": vy, "dycurv_hz": fy}
     if vd and vy:
         lines.append("| linear critical speed (m/s) | %.2f | %.2f | %+.2f %% | 0.5 %% |" % (vd, vy, pct(vy, vd)))
         lines.append("| its frequency (Hz) | %.3f | %.3f | %+.2f %% | 0.5 %% |" % (fd, fy, pct(fy, fd)))
-    corrected = os.path.join(os.path.dirname(d_runs.rstrip("/")), "dytsi-corrected")
     if os.path.exists(os.path.join(corrected, "Output/linear/output.dat")):
         vc, fc = dytsi_linear(corrected, tool)
         res["linear"].update({"dytsi_corrected_m_per_s": vc, "dytsi_corrected_hz": fc})
@@ -269,6 +282,19 @@ def main():
             lines.append("| limit cycle at %d m/s, ws%d amplitude (mm) | %.3f | %.3f | %+.2f %% | 3 %% |"
                          % (a["speed_m_per_s"], i + 1, a["dytsi_m"][i] * 1e3, a["dycurv_m"][i] * 1e3,
                             pct(a["dycurv_m"][i], a["dytsi_m"][i])))
+    short = os.path.join(corrected, "Output/down-short/output.dat")
+    if os.path.exists(short):
+        dc = dy.sweep_amplitudes(dy.read(short), AMPLITUDE_TAIL)
+        yd = {round(v, 3): a for v, a in dycurv_branch(y_runs, "down")}
+        res["nonlinear"]["amplitudes_corrected"] = []
+        for v in (125.0, 120.0, 115.0):
+            a_d = next((a for s, a in dc if abs(s - v) < 1e-6), None)
+            a_y = yd.get(round(v, 3))
+            if a_d and a_y:
+                res["nonlinear"]["amplitudes_corrected"].append({"speed_m_per_s": v, "dytsi_m": a_d, "dycurv_m": a_y})
+                for i in range(4):
+                    lines.append("| limit cycle at %d m/s, ws%d amplitude, against DYTSI corrected (mm) | %.3f | %.3f | %+.2f %% | 3 %% |"
+                                 % (v, i + 1, a_d[i] * 1e3, a_y[i] * 1e3, pct(a_y[i], a_d[i])))
     cv = curve(d_runs, y_runs)
     res["curve"] = cv
     corrected_curve = None

@@ -54,6 +54,7 @@ model="$root/models/cooperrider-dytsi-table.ron"
 echo "== DYTSI ($dytsi)"
 python3 "$here/dytsi_inputs.py" "$out/dytsi"
 for case in transient transient-ref linear curve down up; do
+    # (down-short is for the corrected build only)
     if [ "${REUSE:-0}" = 1 ] && [ -s "$out/dytsi/$case.cpu" ]; then
         echo "   $case: kept from an earlier run"
         continue
@@ -69,11 +70,11 @@ done
 
 if [ -n "${DYTSI_CORRECTED:-}" ]; then
     # a DYTSI build with the three corrections of benches/dytsi/README.md: its linear
-    # critical speed and curving loads, like with like
-    echo "== DYTSI corrected ($DYTSI_CORRECTED): linear, curve"
+    # critical speed, curving loads, transient and limit cycles, like with like
+    echo "== DYTSI corrected ($DYTSI_CORRECTED): linear, curve, transient, down to 115 m/s"
     mkdir -p "$out/dytsi-corrected/RSGEO/1o40"
     cp "$table" "$out/dytsi-corrected/RSGEO/1o40/RSGEO.dat"
-    for case in linear curve; do
+    for case in linear curve transient-ref down-short; do
         cp "$out/dytsi/$case.xml" "$out/dytsi-corrected/"
         rm -rf "$out/dytsi-corrected/Output/$case" "$out/dytsi-corrected/Output/$case"-*
         (cd "$out/dytsi-corrected" && sh -c "yes y | '$DYTSI_CORRECTED' -T -nt $case.xml > $case.log 2>&1")

@@ -105,6 +105,10 @@ def cases():
         # 10 s per 1 m/s step down to 20 m/s, each from the last state.
         "down": document([bifurcation("down", 130.0, 20.0, -1.0, 10.0, "first", 5e-3, 5e-3, bdf,
                                       all_wheelsets=True)]),
+        # The first 16 speeds of the continuation down (130 to 115 m/s), for the corrected
+        # DYTSI build's like-with-like limit cycles.
+        "down-short": document([bifurcation("down-short", 130.0, 115.0, -1.0, 10.0, "first", 5e-3,
+                                            5e-3, bdf, all_wheelsets=True)]),
         # The shipped straight sweep: 20..160 m/s, step 1, 10 s each, every speed from LL 0.1 mm.
         "up": document([bifurcation("up", 20.0, 160.0, 1.0, 10.0, "all", 1e-4, 0.0, bdf)]),
         # The 1600 m curve with 110 mm cant at four speeds: a 20 s entry ramp, then 10 s held.
