@@ -84,12 +84,13 @@ fi
 echo "== dycurv"
 y="$out/dycurv"
 scn="$root/models/scenarios"
-# the transient at matched accuracy (rtol 1e-8: its error against its own rtol 1e-10 run is
-# below DYTSI's against DYTSI's tight BDF run; compare.py prints both), and the reference
+# the transient at matched accuracy (rtol 1e-9: its error against its own rtol 1e-10 run, about
+# 1 um, is below DYTSI's against DYTSI's tight BDF run, 3 um; compare.py prints both), and the
+# reference (beyond the default limit of steps per simulated second: --allow-large)
 timed "$y/transient.cpu" "$bin" run "$model" --scenario "$scn/dytsi-transient-40ms.ron" \
-    --set scenario.rtol=1e-8 --out "$y/transient" >/dev/null
+    --set scenario.rtol=1e-9 --out "$y/transient" >/dev/null
 "$bin" run "$model" --scenario "$scn/dytsi-transient-40ms.ron" --set scenario.rtol=1e-10 \
-    --out "$y/transient-ref" >/dev/null
+    --allow-large --out "$y/transient-ref" >/dev/null
 # the linear critical speed, 100 to 112 m/s every 0.5 m/s as DYTSI's Jacobians
 speeds="$(python3 -c 'print(",".join("%g" % (100 + 0.5 * k) for k in range(25)) + "m/s")')"
 "$bin" stability "$model" --speeds "$speeds" --out "$y/linear" >/dev/null
