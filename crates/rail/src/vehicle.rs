@@ -640,16 +640,17 @@ pub fn prepare_geometry(
             shear_modulus,
             spin_moment,
         } => {
-            let fp = base.join(file);
-            memo::cached(&fp, || {
-                let t = crate::contact_geometry::RsgeoTable::load(&fp)
-                    .map_err(|e| gerr(e.to_string()))?
-                    .with_interpolation(*interpolation);
-                let g: Arc<dyn WheelsetGeometry> = Arc::new(
-                    crate::elastic_contact::RsgeoGeometry::new(t, *shear_modulus, *spin_moment),
-                );
-                Ok((g, Vec::new()))
-            })?
+            // read for each build, not memoised by its path: the geometry carries the file's
+            // parameters (shear modulus, interpolation, spin moment), which `--set` and
+            // `--vary` change while the table stays (a 3402-row table reads in about a ms)
+            let t = crate::contact_geometry::RsgeoTable::load(base.join(file))
+                .map_err(|e| gerr(e.to_string()))?
+                .with_interpolation(*interpolation);
+            Arc::new(crate::elastic_contact::RsgeoGeometry::new(
+                t,
+                *shear_modulus,
+                *spin_moment,
+            ))
         }
         GeometrySource::Conical {
             r0,
