@@ -308,6 +308,11 @@ def main():
     res["cpu_s"] = {}
     for label, dcase, ycase in costs:
         cd, cy = cpu(os.path.join(d_runs, dcase + ".cpu")), cpu(os.path.join(y_runs, ycase + ".cpu"))
+        if cd is None and dcase == "up":
+            sample = cpu(os.path.join(d_runs, "up-sample.cpu"))
+            if sample is not None:
+                cd = sample * 141.0 / 15.0
+                label += ", DYTSI's estimated from every tenth speed (x 141/15)"
         res["cpu_s"][dcase] = {"dytsi": cd, "dycurv": cy}
         if cd and cy:
             lines.append("| CPU time: %s (s) | %.1f | %.2f | %.0f times faster | |" % (label, cd, cy, cd / cy))

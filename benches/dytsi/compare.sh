@@ -6,6 +6,7 @@
 #
 # DYTSI_BINARY: a DYTSI build (github.com/daniele-bigoni/dytsi, built as
 # ../shared/reference/peers/dytsi/MODEL.md section 1 says; it is not part of this project).
+# SWEEP=sample: DYTSI's straight sweep up at every tenth speed only (see below).
 # OUT_DIR (default target/dytsi-comparison) receives dytsi/ (DYTSI's run folder, with its
 # RSGEO table copied from ../shared), dycurv/ (dycurv's output folders), every case's CPU
 # seconds (<case>.cpu, user + system, from /usr/bin/time) and the results: comparison.md,
@@ -53,7 +54,11 @@ model="$root/models/cooperrider-dytsi-table.ron"
 
 echo "== DYTSI ($dytsi)"
 python3 "$here/dytsi_inputs.py" "$out/dytsi"
-for case in transient transient-ref linear curve down up; do
+# SWEEP=sample runs every tenth speed of DYTSI's sweep up instead of all 141 (its speeds are
+# independent runs; the table scales the CPU time by 141/15)
+up_case=up
+[ "${SWEEP:-full}" = sample ] && up_case=up-sample
+for case in transient transient-ref linear curve down $up_case; do
     # (down-short is for the corrected build only)
     if [ "${REUSE:-0}" = 1 ] && [ -s "$out/dytsi/$case.cpu" ]; then
         echo "   $case: kept from an earlier run"

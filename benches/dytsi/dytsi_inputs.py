@@ -111,6 +111,9 @@ def cases():
                                             5e-3, bdf, all_wheelsets=True)]),
         # The shipped straight sweep: 20..160 m/s, step 1, 10 s each, every speed from LL 0.1 mm.
         "up": document([bifurcation("up", 20.0, 160.0, 1.0, 10.0, "all", 1e-4, 0.0, bdf)]),
+        # Every tenth speed of that sweep (20, 30, ..., 160 m/s): its speeds are independent
+        # runs, so their CPU time times 141/15 estimates the whole sweep's.
+        "up-sample": document([bifurcation("up-sample", 20.0, 160.0, 10.0, 10.0, "all", 1e-4, 0.0, bdf)]),
         # The 1600 m curve with 110 mm cant at four speeds: a 20 s entry ramp, then 10 s held.
         "curve": document([transient("curve-%d" % v, float(v), 30.0, 0.0, 0.0, bdf,
                                      1600.0, CANT_1600, 20.0) for v in (10, 20, 30, 40)]),
