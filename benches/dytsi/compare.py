@@ -158,7 +158,10 @@ def nonlinear(d_runs, y_runs):
     d = dy.sweep_amplitudes(dy.read(os.path.join(d_runs, "Output/down/output.dat")), AMPLITUDE_TAIL)
     y = dycurv_branch(y_runs, "down")
     vd, vy = on_branch(d), on_branch(y)
-    res = {"dytsi_critical_m_per_s": vd, "dycurv_critical_m_per_s": vy, "amplitudes": []}
+    res = {"dytsi_critical_m_per_s": vd, "dycurv_critical_m_per_s": vy, "amplitudes": [],
+           # a branch still hunting at the last speed it reached: the critical speed is below it
+           "dytsi_below": bool(d) and vd == d[-1][0],
+           "dycurv_below": bool(y) and vy == y[-1][0]}
     yd = {round(v, 3): a for v, a in y}
     if vd is not None and vy is not None:
         top = d[0][0]
@@ -274,9 +277,13 @@ def main():
     nl = nonlinear(d_runs, y_runs)
     res["nonlinear"] = nl
     if nl["dytsi_critical_m_per_s"] and nl["dycurv_critical_m_per_s"]:
-        lines.append("| nonlinear critical speed, continuation down, 10 s per 1 m/s (m/s) | %.0f | %.0f | %+.0f m/s | 1 m/s |"
-                     % (nl["dytsi_critical_m_per_s"], nl["dycurv_critical_m_per_s"],
-                        nl["dycurv_critical_m_per_s"] - nl["dytsi_critical_m_per_s"]))
+        fmt = lambda v, below: ("below %.0f (still hunting where the run stopped)" % v) if below else "%.0f" % v
+        diff = ("%+.0f m/s" % (nl["dycurv_critical_m_per_s"] - nl["dytsi_critical_m_per_s"])
+                if not (nl["dytsi_below"] or nl["dycurv_below"]) else
+                "more than %+.0f m/s" % (nl["dycurv_critical_m_per_s"] - nl["dytsi_critical_m_per_s"]))
+        lines.append("| nonlinear critical speed, continuation down, 10 s per 1 m/s (m/s) | %s | %s | %s | 1 m/s |"
+                     % (fmt(nl["dytsi_critical_m_per_s"], nl["dytsi_below"]),
+                        fmt(nl["dycurv_critical_m_per_s"], nl["dycurv_below"]), diff))
     for a in nl["amplitudes"]:
         for i in range(4):
             lines.append("| limit cycle at %d m/s, ws%d amplitude (mm) | %.3f | %.3f | %+.2f %% | 3 %% |"
@@ -304,7 +311,8 @@ def main():
     lines += curve_lines(cv, corrected_curve)
     costs = [("transient, 10 s", "transient", "transient"),
              ("straight-track sweep up, 20-160 m/s, 10 s each (141 runs)", "up", "up"),
-             ("continuation down, 130-60 m/s, 10 s each", "down", "nonlinear")]
+             ("continuation down, 10 s per 1 m/s from 130 m/s (dycurv to 20 m/s, 111 speeds; DYTSI "
+              "as far as its run went, see the row above)", "down", "nonlinear")]
     res["cpu_s"] = {}
     for label, dcase, ycase in costs:
         cd, cy = cpu(os.path.join(d_runs, dcase + ".cpu")), cpu(os.path.join(y_runs, ycase + ".cpu"))

@@ -42,7 +42,8 @@ timed() {
     shift
     /usr/bin/time -f "%U %S" -o "$file.raw" "$@"
     local rc=$?
-    awk '{print $1 + $2}' "$file.raw" >"$file"
+    # the last line: /usr/bin/time puts "Command exited with non-zero status N" before it
+    tail -n 1 "$file.raw" | awk '{print $1 + $2}' >"$file"
     rm -f "$file.raw"
     return $rc
 }

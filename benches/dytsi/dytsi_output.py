@@ -42,8 +42,12 @@ def sweep_amplitudes(cols, tail):
     """Per speed of a sweep: (speed, [amplitude of each wheelset's y over the last `tail`
     seconds of the dwell])."""
     out = []
-    for rows in by_index(cols):
+    groups = by_index(cols)
+    dwell = max(cols["Time"][rows[-1]] for rows in groups)
+    for rows in groups:
         t_end = cols["Time"][rows[-1]]
+        if t_end < dwell - 1e-6:
+            continue  # a speed still running (or stopped): not a complete dwell
         keep = [k for k in rows if cols["Time"][k] >= t_end - tail - 1e-9]
         v = cols["ExternalComponents::V"][rows[0]]
         out.append((v, [amplitude([cols[name + "::Y"][k] for k in keep]) for _, name in WHEELSETS]))
