@@ -4,6 +4,7 @@
 
 mod common;
 
+use common::steady_channel as channel;
 use dycurv::simulation::steady::{solve_case, SteadySolution};
 use std::path::Path;
 
@@ -19,15 +20,6 @@ const M_WHEELSET: f64 = 1022.0;
 /// contact angle delta (rad).
 const TABLE_N0: f64 = 66661.2;
 const TABLE_DELTA: f64 = 0.014223;
-
-fn channel(s: &SteadySolution, name: &str) -> f64 {
-    let i = s
-        .channel_names
-        .iter()
-        .position(|c| c == name)
-        .unwrap_or_else(|| panic!("no channel {name}"));
-    s.channels[i]
-}
 
 /// The car's static equilibrium on (practically) straight track, from the file.
 fn static_state() -> SteadySolution {

@@ -6,8 +6,9 @@
 
 mod common;
 
+use common::steady_channel as channel;
 use common::{dycurv, scratch, text};
-use dycurv::simulation::steady::{solve_case, SteadySolution};
+use dycurv::simulation::steady::solve_case;
 use std::path::Path;
 
 const MODEL: &str = concat!(
@@ -26,15 +27,6 @@ fn table_present(test: &str) -> bool {
         eprintln!("{test}: skipped, no DYTSI table at {TABLE}");
     }
     ok
-}
-
-fn channel(s: &SteadySolution, name: &str) -> f64 {
-    let i = s
-        .channel_names
-        .iter()
-        .position(|c| c == name)
-        .unwrap_or_else(|| panic!("no channel {name}"));
-    s.channels[i]
 }
 
 /// The car builds from its file, and at rest every wheel's load is the table's static load

@@ -159,3 +159,13 @@ pub fn at_rest_case() -> dycurv::simulation::steady::SteadyCase {
         overrides: vec![],
     }
 }
+
+/// The channel `name` of a steady solution (a test failure naming it if there is none).
+pub fn steady_channel(s: &dycurv::simulation::steady::SteadySolution, name: &str) -> f64 {
+    let i = s
+        .channel_names
+        .iter()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no channel {name}"));
+    s.channels[i]
+}
