@@ -6,6 +6,8 @@ use dycurv::simulation::stability::modes_at;
 use std::path::{Path, PathBuf};
 
 mod common;
+
+use common::steady_channel as channel;
 use common::wickens::{bisect, Wickens};
 
 fn model(name: &str) -> PathBuf {
@@ -67,15 +69,6 @@ fn steady(file: &str, r: f64, phi: f64) -> dycurv::simulation::steady::SteadySol
         overrides: vec![],
     };
     solve_case(&model(file), &case).expect("steady state")
-}
-
-fn channel(s: &dycurv::simulation::steady::SteadySolution, name: &str) -> f64 {
-    let i = s
-        .channel_names
-        .iter()
-        .position(|c| c == name)
-        .unwrap_or_else(|| panic!("no channel {name}"));
-    s.channels[i]
 }
 
 /// The wagon of `models/two-axle-wagon.ron` (SI), as the hand calculation uses it.

@@ -196,12 +196,13 @@ pub fn branch_crossing(results: &[SpeedModes]) -> Option<(f64, &Mode)> {
                 continue;
             };
             let (z0, z1) = (p.damping_ratio, m.damping_ratio);
-            if neutral(z0) || neutral(z1) || !(z0 >= 0.0 && z1 < 0.0) {
+            if neutral(z0) || neutral(z1) {
                 continue;
             }
-            let vc = v0 + (v1 - v0) * z0 / (z0 - z1);
-            if best.is_none_or(|b| vc < b.0) {
-                best = Some((vc, *m));
+            if let Some(vc) = critical_speed(&[(v0, z0), (v1, z1)]) {
+                if best.is_none_or(|b| vc < b.0) {
+                    best = Some((vc, *m));
+                }
             }
         }
         // divergence: the largest non-neutral real eigenvalue
@@ -212,9 +213,9 @@ pub fn branch_crossing(results: &[SpeedModes]) -> Option<(f64, &Mode)> {
                 .filter(|m| m.im == 0.0 && m.re.abs() >= NEUTRAL_REAL)
                 .max_by(|a, b| a.re.total_cmp(&b.re))
         };
+        // (its negated real part crosses from >= 0 to < 0 where it turns positive)
         if let (Some(a), Some(b)) = (real(s - 1), real(s)) {
-            if a.re <= 0.0 && b.re > 0.0 {
-                let vc = v0 + (v1 - v0) * (-a.re) / (b.re - a.re);
+            if let Some(vc) = critical_speed(&[(v0, -a.re), (v1, -b.re)]) {
                 if best.is_none_or(|x| vc < x.0) {
                     best = Some((vc, b));
                 }
